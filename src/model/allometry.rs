@@ -1,0 +1,1 @@
+//! Allometric scaling of bird dimensions from body mass.

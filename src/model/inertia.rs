@@ -1,0 +1,1 @@
+//! Inertia tensors of primitive shapes.

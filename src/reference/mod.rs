@@ -1,0 +1,1 @@
+//! The f64 reference of reduced-coordinate articulated-body dynamics (also runs in f32).

@@ -1,0 +1,1 @@
+//! Scene files (TOML): schema, parsing, validation with file:line:column errors, compilation to a Model.
