@@ -1,0 +1,403 @@
+//! Physics of the f64 reference: identities between algorithms, conservation laws, analytic cases.
+
+mod common;
+
+use common::{max_rel_diff, random_model, root_kinds, test_models};
+use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
+use wingfarm::model::{Actuation, JointKind, Model, Motion};
+use wingfarm::reference::invariants::{center_of_mass, kinetic_energy, momentum, potential_energy};
+use wingfarm::reference::{
+    BodyForce, Forces, Integrator, Kinematics, Mechanism, Simulator, State, Workspace,
+    forward_dynamics, hybrid_dynamics, inverse_dynamics, kinematics, mass_matrix, random_state,
+};
+
+fn random_tau(nv: usize, seed: u64) -> Vec<f64> {
+    (0..nv)
+        .map(|i| ((i as f64 + 1.0) * (seed as f64 + 0.37)).sin() * 3.0)
+        .collect()
+}
+
+fn random_fext(n: usize, seed: u64) -> Vec<BodyForce<f64>> {
+    (0..n)
+        .map(|i| {
+            let s = (i as f64 + 1.3) * (seed as f64 + 2.1);
+            BodyForce {
+                force: Vector3::new(s.sin(), (2.0 * s).cos(), (3.0 * s).sin()) * 2.0,
+                torque: Vector3::new((5.0 * s).cos(), (7.0 * s).sin(), (11.0 * s).cos()) * 0.5,
+            }
+        })
+        .collect()
+}
+
+/// M(q)·ABA(q, q̇, τ) + C(q, q̇) = τ and RNEA(q, q̇, ABA(q, q̇, τ)) = τ, with C = RNEA(q, q̇, 0),
+/// with and without external forces, to 1e-9 relative.
+#[test]
+fn aba_rnea_crba_identities() {
+    for model in test_models() {
+        let mech = Mechanism::<f64>::new(&model);
+        let mut ws = Workspace::new(&mech);
+        for seed in 0..5u64 {
+            let s = random_state(&model, seed);
+            let tau = random_tau(model.nv, seed);
+            let fext = if seed % 2 == 0 {
+                vec![]
+            } else {
+                random_fext(model.bodies.len(), seed)
+            };
+            let mut qdd = vec![0.0; model.nv];
+            forward_dynamics(&mech, &mut ws, &s.q, &s.v, &tau, &fext, &mut qdd);
+            let mut tau_rnea = vec![0.0; model.nv];
+            inverse_dynamics(&mech, &mut ws, &s.q, &s.v, &qdd, &fext, &mut tau_rnea);
+            let scale = tau.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let err = max_rel_diff(&tau_rnea, &tau, scale);
+            assert!(
+                err < 1e-9,
+                "{}: RNEA(ABA(τ)) ≠ τ, rel err {err:e}",
+                model.name
+            );
+
+            let m = mass_matrix(&mech, &mut ws, &s.q);
+            let mut c = vec![0.0; model.nv];
+            inverse_dynamics(
+                &mech,
+                &mut ws,
+                &s.q,
+                &s.v,
+                &vec![0.0; model.nv],
+                &fext,
+                &mut c,
+            );
+            let lhs = &m * DVector::from_column_slice(&qdd) + DVector::from_column_slice(&c);
+            let err = max_rel_diff(lhs.as_slice(), &tau, scale);
+            assert!(
+                err < 1e-9,
+                "{}: M·ABA(τ) + C ≠ τ, rel err {err:e}",
+                model.name
+            );
+
+            // The mass matrix is symmetric positive definite.
+            assert!(
+                (&m - m.transpose()).amax() <= 1e-12 * m.amax(),
+                "{}: M not symmetric",
+                model.name
+            );
+            assert!(
+                m.clone().cholesky().is_some(),
+                "{}: M not positive definite",
+                model.name
+            );
+        }
+    }
+}
+
+/// No gravity, damping or torques: linear momentum and angular momentum about the centre of mass
+/// are conserved over 1 s from random velocities (RK4, Δt = 1e-4) to 1e-8 relative, and the energy
+/// drifts less than 1e-6 relative.
+#[test]
+fn free_motion_conserves_momentum_and_energy() {
+    for mut model in test_models()
+        .into_iter()
+        .filter(|m| m.bodies[0].joint.kind == JointKind::Free)
+    {
+        model.gravity = Vector3::zeros();
+        for b in &mut model.bodies {
+            b.joint.damping = 0.0;
+            b.joint.actuation = Actuation::Passive;
+        }
+        let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, 1e-4);
+        let mut state = random_state(&model, 7);
+        let mut kin = Kinematics::new(model.bodies.len());
+        let measure = |kin: &mut Kinematics<f64>, s: &State| {
+            kinematics(&sim_mech(&model), kin, &s.q, &s.v);
+            let mech = sim_mech(&model);
+            let (p, l) = momentum(&mech, kin);
+            (p, l, kinetic_energy(&mech, kin))
+        };
+        let (p0, l0, e0) = measure(&mut kin, &state);
+        for _ in 0..10_000 {
+            sim.step(&mut state);
+        }
+        let (p1, l1, e1) = measure(&mut kin, &state);
+        let p_err = (p1 - p0).norm() / p0.norm();
+        let l_err = (l1 - l0).norm() / l0.norm();
+        let e_err = (e1 - e0).abs() / e0;
+        eprintln!(
+            "{}: 1 s free motion: |ΔP|/|P| = {p_err:.2e}, |ΔL|/|L| = {l_err:.2e}, |ΔE|/E = {e_err:.2e}",
+            model.name
+        );
+        assert!(
+            p_err < 1e-8,
+            "{}: linear momentum drift {p_err:e}",
+            model.name
+        );
+        assert!(
+            l_err < 1e-8,
+            "{}: angular momentum drift {l_err:e}",
+            model.name
+        );
+        assert!(e_err < 1e-6, "{}: energy drift {e_err:e}", model.name);
+    }
+}
+
+fn sim_mech(model: &Model) -> Mechanism<f64> {
+    Mechanism::new(model)
+}
+
+/// Constant random torques on every non-root joint: internal forces only.
+struct InternalTorques(Vec<f64>);
+
+impl Forces<f64> for InternalTorques {
+    fn apply(
+        &mut self,
+        mech: &Mechanism<f64>,
+        _: &Kinematics<f64>,
+        _: f64,
+        _: &[f64],
+        _: &[f64],
+        tau: &mut [f64],
+        _: &mut [BodyForce<f64>],
+    ) {
+        let root_nv = mech.bodies[0].nv;
+        tau[root_nv..].copy_from_slice(&self.0[root_nv..]);
+    }
+}
+
+/// With gravity as the only external force, the whole bird's centre of mass falls at g whatever
+/// its joints do (here: driven by constant joint torques, with damping): c(t) = c0 + ċ0 t + ½ g t².
+#[test]
+fn centre_of_mass_falls_at_g() {
+    for mut model in test_models()
+        .into_iter()
+        .filter(|m| m.bodies[0].joint.kind == JointKind::Free)
+    {
+        // Joint damping is internal, except on the root joint, where it would act against the world.
+        for b in model.bodies.iter_mut().skip(1) {
+            b.joint.damping = 0.05;
+        }
+        let mech = Mechanism::<f64>::new(&model);
+        let mut kin = Kinematics::new(model.bodies.len());
+        let mut state = random_state(&model, 3);
+        let com_and_vel = |kin: &mut Kinematics<f64>, s: &State| {
+            kinematics(&mech, kin, &s.q, &s.v);
+            let (p, _) = momentum(&mech, kin);
+            (center_of_mass(&mech, kin), p / mech.total_mass())
+        };
+        let (c0, cd0) = com_and_vel(&mut kin, &state);
+        let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, 1e-4);
+        let mut forces = InternalTorques(random_tau(model.nv, 5));
+        for _ in 0..5000 {
+            sim.step_with(&mut state, &mut forces);
+        }
+        let t = state.t;
+        let (c1, cd1) = com_and_vel(&mut kin, &state);
+        let expect = c0 + cd0 * t + model.gravity * (0.5 * t * t);
+        let err = (c1 - expect).norm();
+        let verr = (cd1 - (cd0 + model.gravity * t)).norm();
+        eprintln!(
+            "{}: centre of mass after {t} s: position error {err:.2e} m, velocity error {verr:.2e} m/s",
+            model.name
+        );
+        assert!(
+            err < 1e-9,
+            "{}: centre of mass off the ballistic parabola by {err:e} m",
+            model.name
+        );
+        assert!(
+            verr < 1e-9,
+            "{}: centre-of-mass velocity off by {verr:e} m/s",
+            model.name
+        );
+    }
+}
+
+/// Makes every other 1-DOF joint prescribed with a sine.
+fn prescribe_some(model: &mut Model) -> Vec<usize> {
+    let mut dofs = vec![];
+    for (i, b) in model.bodies.iter_mut().enumerate() {
+        if b.joint.kind.nv() == 1 && b.parent.is_some() && i % 2 == 0 {
+            b.joint.actuation = Actuation::Prescribed(Motion::Sine {
+                amplitude: 0.4 + 0.01 * i as f64,
+                frequency: 2.0 + 0.1 * i as f64,
+                phase: 0.3 * i as f64,
+                offset: 0.1,
+            });
+            dofs.push(b.joint.v_index);
+        }
+    }
+    dofs
+}
+
+/// Hybrid dynamics: the torques it reports for prescribed joints, together with the given torques of
+/// the others, are what RNEA needs for the resulting accelerations; and in a simulation the
+/// prescribed joints follow their motion exactly.
+#[test]
+fn hybrid_dynamics_agrees_with_rnea_and_tracks_motion() {
+    for mut model in test_models() {
+        let prescribed = prescribe_some(&mut model);
+        if prescribed.is_empty() {
+            continue;
+        }
+        let mech = Mechanism::<f64>::new(&model);
+        let mut ws = Workspace::new(&mech);
+        for seed in 0..4u64 {
+            let s = random_state(&model, seed);
+            let tau_in = random_tau(model.nv, seed);
+            let mut qdd = vec![0.0; model.nv];
+            for &d in &prescribed {
+                qdd[d] = (d as f64 * 0.7).cos() * 5.0;
+            }
+            let qdd_given = qdd.clone();
+            let mut tau = tau_in.clone();
+            hybrid_dynamics(&mech, &mut ws, &s.q, &s.v, &tau_in, &[], &mut qdd, &mut tau);
+            for &d in &prescribed {
+                assert_eq!(
+                    qdd[d], qdd_given[d],
+                    "{}: hybrid changed a prescribed q̈",
+                    model.name
+                );
+            }
+            let mut tau_rnea = vec![0.0; model.nv];
+            inverse_dynamics(&mech, &mut ws, &s.q, &s.v, &qdd, &[], &mut tau_rnea);
+            let scale = tau.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let err = max_rel_diff(&tau_rnea, &tau, scale);
+            assert!(
+                err < 1e-9,
+                "{}: hybrid τ ≠ RNEA τ, rel err {err:e}",
+                model.name
+            );
+        }
+        // Exact tracking through a simulation.
+        let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, 1e-3);
+        let mut state = random_state(&model, 11);
+        for _ in 0..200 {
+            sim.step(&mut state);
+            for b in &model.bodies {
+                if let Actuation::Prescribed(m) = &b.joint.actuation {
+                    let (q, qd, _) = m.eval(state.t);
+                    assert_eq!(
+                        state.q[b.joint.q_index], q,
+                        "{}: {} off its motion",
+                        model.name, b.joint.name
+                    );
+                    assert_eq!(
+                        state.v[b.joint.v_index], qd,
+                        "{}: {} off its motion",
+                        model.name, b.joint.name
+                    );
+                }
+            }
+        }
+        assert!(state.is_finite());
+    }
+}
+
+/// A planar root never leaves its plane: the root's position stays in span(axes) and its
+/// orientation never changes.
+#[test]
+fn planar_root_stays_in_its_plane() {
+    for model in test_models()
+        .into_iter()
+        .filter(|m| matches!(m.bodies[0].joint.kind, JointKind::Planar { .. }))
+    {
+        let JointKind::Planar { axes } = model.bodies[0].joint.kind.clone() else {
+            unreachable!()
+        };
+        let normal = model.bodies[0].origin_rot * axes[0].cross(&axes[1]);
+        let mech = Mechanism::<f64>::new(&model);
+        let mut kin = Kinematics::new(model.bodies.len());
+        let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, 1e-3);
+        let mut state = random_state(&model, 2);
+        kinematics(&mech, &mut kin, &state.q, &state.v);
+        let (n0, r0) = (kin.world_pos[0].dot(&normal), kin.world_rot[0]);
+        for _ in 0..1000 {
+            sim.step(&mut state);
+            kinematics(&mech, &mut kin, &state.q, &state.v);
+            let off = (kin.world_pos[0].dot(&normal) - n0).abs();
+            assert!(
+                off < 1e-12,
+                "{}: root left its plane by {off:e} m",
+                model.name
+            );
+            assert_eq!(kin.world_rot[0], r0, "{}: root rotated", model.name);
+        }
+    }
+}
+
+/// Analytic case: a compound pendulum about a horizontal revolute axis, q̈ = −(m g l / I_p) sin q.
+#[test]
+fn compound_pendulum_matches_closed_form() {
+    let mut model = random_model(1, JointKind::Revolute { axis: Vector3::y() }, 1);
+    let (m, l) = (1.7, 0.6);
+    let b = &mut model.bodies[0];
+    b.origin_rot = UnitQuaternion::identity();
+    b.mass = m;
+    b.com = Vector3::new(0.0, 0.0, -l);
+    b.inertia = Matrix3::from_diagonal(&Vector3::new(0.02, 0.03, 0.01));
+    let ip = 0.03 + m * l * l;
+    let mech = Mechanism::<f64>::new(&model);
+    let mut ws = Workspace::new(&mech);
+    for q in [-2.0, -0.5, 0.0, 0.3, 1.2, 3.0] {
+        let mut qdd = [0.0];
+        forward_dynamics(&mech, &mut ws, &[q], &[0.7], &[0.0], &[], &mut qdd);
+        let expect = -(m * 9.81 * l / ip) * f64::sin(q);
+        assert!(
+            (qdd[0] - expect).abs() < 1e-12,
+            "pendulum q̈ at q = {q}: {} vs {expect}",
+            qdd[0]
+        );
+    }
+}
+
+/// Energy is conserved with gravity too (no damping, no torques), for every root kind.
+#[test]
+fn energy_conserved_under_gravity() {
+    for model in root_kinds()
+        .into_iter()
+        .enumerate()
+        .map(|(i, k)| random_model(300 + i as u64, k, 10))
+    {
+        let mech = Mechanism::<f64>::new(&model);
+        let mut kin = Kinematics::new(model.bodies.len());
+        let energy = |kin: &mut Kinematics<f64>, s: &State| {
+            kinematics(&mech, kin, &s.q, &s.v);
+            kinetic_energy(&mech, kin) + potential_energy(&mech, kin)
+        };
+        let mut state = random_state(&model, 4);
+        let e0 = energy(&mut kin, &state);
+        let ke0 = kinetic_energy(&mech, &kin);
+        let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, 1e-4);
+        for _ in 0..5000 {
+            sim.step(&mut state);
+        }
+        let e1 = energy(&mut kin, &state);
+        let rel = (e1 - e0).abs() / ke0.max(1e-3);
+        assert!(
+            rel < 1e-6,
+            "{}: energy drift {rel:e} of the initial kinetic energy",
+            model.name
+        );
+    }
+}
+
+/// The f32 reference follows the f64 one over a short run (the basis of GPU parity).
+#[test]
+fn f32_reference_tracks_f64() {
+    for model in test_models() {
+        let mut s64 = random_state(&model, 9);
+        let mut s32: State<f32> = s64.cast();
+        let mut sim64 = Simulator::<f64>::new(&model, Integrator::Euler, 1e-3);
+        let mut sim32 = Simulator::<f32>::new(&model, Integrator::Euler, 1e-3);
+        for _ in 0..100 {
+            sim64.step(&mut s64);
+            sim32.step(&mut s32);
+        }
+        let back: State<f64> = s32.cast();
+        let scale = s64.v.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        let err = max_rel_diff(&back.v, &s64.v, scale);
+        assert!(
+            err < 1e-3,
+            "{}: f32 velocities deviate {err:e} relative after 0.1 s",
+            model.name
+        );
+    }
+}
