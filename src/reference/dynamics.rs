@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
 
 use super::Real;
 use super::kinematics::{Kinematics, kinematics};
-use super::mechanism::{Mechanism, real};
+use super::mechanism::{JointType, Mechanism, real};
 use super::spatial::{ArtInertia, ForceVec, MotionVec};
 
 /// An external force on a body: a force through its centre of mass plus a torque, world frame.
@@ -180,6 +180,31 @@ fn articulated_body<T: Real>(
             }
             ia_child = ws.ia[i];
             pa_child = ws.pa[i] + ws.ia[i].mul_motion(&a_known);
+        } else if let JointType::Revolute(axis) | JointType::Prismatic(axis) = b.joint {
+            // 1-DOF fast path: U = IA S, D = Sᵀ U, u = τ − Sᵀ pA.
+            let (u, d, sp) = match b.joint {
+                JointType::Revolute(_) => {
+                    let u = ws.ia[i].mul_angular(&axis);
+                    (u, axis.dot(&u.ang), axis.dot(&ws.pa[i].ang))
+                }
+                _ => {
+                    let u = ws.ia[i].mul_linear(&axis);
+                    (u, axis.dot(&u.lin), axis.dot(&ws.pa[i].lin))
+                }
+            };
+            let dinv = T::one() / d;
+            let ub = tau[b.v_index] - sp;
+            ws.u_cols[i][0] = u;
+            ws.d_inv[i][(0, 0)] = dinv;
+            ws.u_bias[i][0] = ub;
+            if b.parent.is_none() {
+                continue;
+            }
+            // Ia = IA − U Uᵀ / D, pa = pA + Ia c + U u / D.
+            let mut ia = ws.ia[i];
+            ia.sub_outer(&u, dinv);
+            pa_child = ws.pa[i] + ia.mul_motion(&ws.c[i]) + u.scale(dinv * ub);
+            ia_child = ia;
         } else {
             let nv = b.nv;
             let mut d = Matrix6::<T>::identity();
@@ -191,45 +216,33 @@ fn articulated_body<T: Real>(
                     d[(l, k)] = b.subspace(l).dot(&uk);
                 }
             }
-            ws.d_inv[i] = if nv == 1 {
-                let mut m = Matrix6::identity();
-                m[(0, 0)] = T::one() / d[(0, 0)];
-                m
-            } else {
-                // A singular D means a joint without inertia to move; NaNs mark the state diverged.
-                d.try_inverse()
-                    .unwrap_or_else(|| Matrix6::from_element(real::<T>(f64::NAN)))
-            };
+            // A singular D means a joint without inertia to move; NaNs mark the state diverged.
+            ws.d_inv[i] = d
+                .try_inverse()
+                .unwrap_or_else(|| Matrix6::from_element(real::<T>(f64::NAN)));
             if b.parent.is_none() {
                 continue;
             }
             // Ia = IA − U D⁻¹ Uᵀ, pa = pA + Ia c + U D⁻¹ u.
             let mut ia = ws.ia[i];
             let mut pa = ws.pa[i];
-            if nv == 1 {
-                let u = ws.u_cols[i][0];
-                let dinv = ws.d_inv[i][(0, 0)];
-                ia.sub_outer(&u, dinv);
-                pa += ia.mul_motion(&ws.c[i]) + u.scale(dinv * ws.u_bias[i][0]);
-            } else {
-                let cols = ws.u_cols[i];
-                for k in 0..nv {
-                    for l in 0..nv {
-                        let s = ws.d_inv[i][(k, l)];
-                        let ul = cols[l].scale(s);
-                        ia.a -= cols[k].ang * ul.ang.transpose();
-                        ia.b -= cols[k].ang * ul.lin.transpose();
-                        ia.c -= cols[k].lin * ul.lin.transpose();
-                    }
+            let cols = ws.u_cols[i];
+            for k in 0..nv {
+                for l in 0..nv {
+                    let s = ws.d_inv[i][(k, l)];
+                    let ul = cols[l].scale(s);
+                    ia.a -= cols[k].ang * ul.ang.transpose();
+                    ia.b -= cols[k].ang * ul.lin.transpose();
+                    ia.c -= cols[k].lin * ul.lin.transpose();
                 }
-                pa += ia.mul_motion(&ws.c[i]);
-                for k in 0..nv {
-                    let mut w = T::zero();
-                    for l in 0..nv {
-                        w += ws.d_inv[i][(k, l)] * ws.u_bias[i][l];
-                    }
-                    pa += cols[k].scale(w);
+            }
+            pa += ia.mul_motion(&ws.c[i]);
+            for k in 0..nv {
+                let mut w = T::zero();
+                for l in 0..nv {
+                    w += ws.d_inv[i][(k, l)] * ws.u_bias[i][l];
                 }
+                pa += cols[k].scale(w);
             }
             ia_child = ia;
             pa_child = pa;

@@ -250,6 +250,20 @@ impl<T: Real> ArtInertia<T> {
             lin: self.b.tr_mul(&m.ang) + self.c * m.lin,
         }
     }
+    /// I·(a, 0) = (A a, Bᵀ a): a pure rotation column (revolute joint).
+    pub fn mul_angular(&self, a: &Vector3<T>) -> ForceVec<T> {
+        ForceVec {
+            ang: self.a * a,
+            lin: self.b.tr_mul(a),
+        }
+    }
+    /// I·(0, a) = (B a, C a): a pure translation column (prismatic joint).
+    pub fn mul_linear(&self, a: &Vector3<T>) -> ForceVec<T> {
+        ForceVec {
+            ang: self.b * a,
+            lin: self.c * a,
+        }
+    }
     /// Subtracts the symmetric rank-one update u·uᵀ / d where u is a spatial force.
     pub fn sub_outer(&mut self, u: &ForceVec<T>, d_inv: T) {
         let ua = u.ang * d_inv;
@@ -262,9 +276,13 @@ impl<T: Real> ArtInertia<T> {
     pub fn transform_to_parent(&self, x: &Xform<T>) -> ArtInertia<T> {
         // Rotate: A' = EᵀAE, B' = EᵀBE, C' = EᵀCE.
         let et = x.rot.transpose();
-        let a = et * self.a * x.rot;
-        let b = et * self.b * x.rot;
-        let c = et * self.c * x.rot;
+        let a = et * (self.a * x.rot);
+        let b = et * (self.b * x.rot);
+        let c = et * (self.c * x.rot);
+        if x.pos == Vector3::zeros() {
+            // Coincident origins (e.g. the bodies of a joint sequence): rotation only.
+            return ArtInertia { a, b, c };
+        }
         // Shift by T = [[1, 0], [−[r]×, 1]]: A'' = A − (B[r]× + (B[r]×)ᵀ) − [r]× C [r]×,
         // B'' = B + [r]× C, C'' = C.
         let rx = skew(&x.pos);
