@@ -5,6 +5,7 @@
 //! [`export`]ers.
 
 pub mod export;
+pub mod farm;
 pub mod model;
 pub mod reference;
 pub mod scene;

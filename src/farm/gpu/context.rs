@@ -1,0 +1,132 @@
+//! Adapter discovery and device creation.
+
+use wgpu::{Adapter, AdapterInfo, Backends, DeviceType};
+
+/// What `wingfarm adapters` shows of an adapter.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AdapterSummary {
+    pub index: usize,
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+}
+
+/// Why no device could be had.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error(
+        "no wgpu adapter found (install a Vulkan driver, e.g. mesa-vulkan-drivers for the lavapipe software adapter)"
+    )]
+    NoAdapter,
+    #[error("no adapter matches '{0}'; `wingfarm adapters` lists them")]
+    NoMatch(String),
+    #[error("could not create a device on '{adapter}': {reason}")]
+    Device { adapter: String, reason: String },
+    #[error("{0}")]
+    Layout(#[from] crate::farm::layout::LayoutError),
+    #[error("GPU readback failed: {0}")]
+    Readback(String),
+}
+
+fn instance() -> wgpu::Instance {
+    // WGPU_BACKEND and the other wgpu variables of the environment still apply.
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+fn adapters() -> Vec<Adapter> {
+    pollster::block_on(instance().enumerate_adapters(Backends::all()))
+}
+
+fn summary(index: usize, info: &AdapterInfo) -> AdapterSummary {
+    AdapterSummary {
+        index,
+        name: info.name.clone(),
+        backend: format!("{:?}", info.backend),
+        device_type: format!("{:?}", info.device_type),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
+    }
+}
+
+/// Every adapter wgpu finds, in its enumeration order.
+pub fn list_adapters() -> Vec<AdapterSummary> {
+    adapters()
+        .iter()
+        .enumerate()
+        .map(|(i, a)| summary(i, &a.get_info()))
+        .collect()
+}
+
+/// Rank of a device type: discrete GPUs first, software adapters last.
+fn capability_rank(t: DeviceType) -> u32 {
+    match t {
+        DeviceType::DiscreteGpu => 4,
+        DeviceType::IntegratedGpu => 3,
+        DeviceType::VirtualGpu => 2,
+        DeviceType::Cpu => 1,
+        DeviceType::Other => 0,
+    }
+}
+
+/// A device and its queue on one adapter.
+pub struct GpuContext {
+    pub adapter: AdapterSummary,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+}
+
+impl GpuContext {
+    /// Opens the adapter chosen by `selector` — its index in [`list_adapters`] or a
+    /// case-insensitive part of its name — or, without one, the most capable adapter.
+    pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {
+        let all = adapters();
+        if all.is_empty() {
+            return Err(GpuError::NoAdapter);
+        }
+        let index = match selector {
+            Some(s) => match s.parse::<usize>() {
+                Ok(i) if i < all.len() => i,
+                _ => {
+                    let needle = s.to_lowercase();
+                    all.iter()
+                        .position(|a| a.get_info().name.to_lowercase().contains(&needle))
+                        .ok_or_else(|| GpuError::NoMatch(s.to_string()))?
+                }
+            },
+            None => (0..all.len())
+                .max_by_key(|&i| {
+                    (
+                        capability_rank(all[i].get_info().device_type),
+                        std::cmp::Reverse(i),
+                    )
+                })
+                .expect("non-empty"),
+        };
+        let adapter = &all[index];
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("wingfarm"),
+            required_limits: wgpu::Limits {
+                max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
+                max_buffer_size: limits.max_buffer_size,
+                max_storage_buffers_per_shader_stage:
+                    limits.max_storage_buffers_per_shader_stage.min(16),
+                max_compute_workgroups_per_dimension: limits.max_compute_workgroups_per_dimension,
+                ..wgpu::Limits::downlevel_defaults()
+            },
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device {
+            adapter: info.name.clone(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self {
+            adapter: summary(index, &info),
+            device,
+            queue,
+        })
+    }
+}

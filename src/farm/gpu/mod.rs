@@ -1,0 +1,9 @@
+//! wgpu host side: device creation ([`context`]), the shader source ([`shaders`]) and the batch
+//! of candidate states that the kernels step ([`batch`]).
+
+pub mod batch;
+pub mod context;
+pub mod shaders;
+
+pub use batch::GpuBatch;
+pub use context::{AdapterSummary, GpuContext, GpuError, list_adapters};

@@ -1,0 +1,27 @@
+//! The WGSL module of the batch kernels: the generated prelude followed by one file per stage, in
+//! dependency order. Stage names match the reference's modules.
+
+use crate::farm::layout::wgsl_prelude;
+
+/// The stage files, in the order they are concatenated.
+pub const STAGES: [(&str, &str); 6] = [
+    ("layout", include_str!("../../../shaders/layout.wgsl")),
+    ("spatial", include_str!("../../../shaders/spatial.wgsl")),
+    (
+        "kinematics",
+        include_str!("../../../shaders/kinematics.wgsl"),
+    ),
+    ("dynamics", include_str!("../../../shaders/dynamics.wgsl")),
+    ("integrate", include_str!("../../../shaders/integrate.wgsl")),
+    ("step", include_str!("../../../shaders/step.wgsl")),
+];
+
+/// The whole WGSL source of the batch module.
+pub fn batch_module_source() -> String {
+    let mut s = wgsl_prelude();
+    for (name, src) in STAGES {
+        s.push_str(&format!("\n// ---- shaders/{name}.wgsl ----\n"));
+        s.push_str(src);
+    }
+    s
+}

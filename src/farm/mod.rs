@@ -1,0 +1,6 @@
+//! The farm: many candidates simulated at once. [`gpu`] runs the WGSL kernels through wgpu on any
+//! adapter (a discrete GPU or the lavapipe software adapter); [`layout`] is the one definition of
+//! what the host and the kernels share.
+
+pub mod gpu;
+pub mod layout;
