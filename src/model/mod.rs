@@ -11,6 +11,7 @@
 
 pub mod allometry;
 pub mod inertia;
+pub mod presets;
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
