@@ -1,7 +1,8 @@
 //! The preset flyers in `scenes/birds/`: they load, have the paper's DOF counts and masses, are
 //! mirror-symmetric, use gains inside the paper's ranges, and are exactly their generators' output.
 //!
-//! `WINGFARM_REGENERATE_PRESETS=1 cargo test --test presets` rewrites the files from the generators.
+//! `WINGFARM_REGENERATE_PRESETS=1 cargo test --test presets` rewrites the files from the generators
+//! (other tests of that run may read the old files; run the tests once more afterwards).
 
 use std::path::PathBuf;
 
@@ -419,4 +420,26 @@ fn ibis_generator_scales_with_mass() {
     // Far from 1.2 kg the fits disagree: at 2 kg, humerus + ulna (0.37 m) cannot reach the wrist
     // position the span asks for (0.38 m from the shoulder), so there is no folded wing.
     assert!(presets::bald_ibis_scene(2.0).is_none());
+}
+
+#[test]
+fn preset_mass_matrices_are_positive_definite() {
+    // Compiled presets are physically consistent for the f64 reference: M(q) at the neutral pose
+    // and at the ibis' prescribed pose at t = 0 is symmetric positive definite.
+    for stem in ["eagle", "raven", "sparrow", "bald_ibis"] {
+        let m = load(stem);
+        let mut q = m.neutral_q();
+        for b in &m.bodies {
+            if let Actuation::Prescribed(mo) = &b.joint.actuation {
+                q[b.joint.q_index] = mo.eval(0.0).0;
+            }
+        }
+        let mass = wingfarm::reference::crba(&m, &q);
+        assert_eq!(mass.nrows(), m.nv);
+        assert!((&mass - mass.transpose()).amax() < 1e-12 * mass.amax());
+        assert!(
+            mass.clone().cholesky().is_some(),
+            "{stem}: M(q) not positive definite"
+        );
+    }
 }

@@ -122,6 +122,7 @@ fn documented_defaults() {
     assert_eq!(m.gravity, nalgebra::Vector3::new(0.0, 0.0, -9.81));
     assert_eq!(m.air_density, 1.225);
     assert_eq!(m.bodies[0].origin_pos.norm(), 0.0);
+    assert_eq!(m.bodies[0].origin_rot, nalgebra::UnitQuaternion::identity());
     assert_eq!(m.bodies[0].com.norm(), 0.0);
     assert_eq!(m.bodies[2].joint.damping, 0.0);
     assert_eq!((m.bodies[2].joint.kp, m.bodies[2].joint.kd), (0.0, 0.0));

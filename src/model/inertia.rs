@@ -99,15 +99,18 @@ pub fn check_inertia(i: &Matrix3<f64>) -> Result<(), InertiaProblem> {
         .fold(0.0f64, |a, x| a.max(x.abs()))
         .max(f64::MIN_POSITIVE);
     let tol = 1e-9 * scale;
-    if (i - i.transpose()).iter().any(|x| x.abs() > tol) {
+    if (i / scale - i.transpose() / scale)
+        .iter()
+        .any(|x| x.abs() > 1e-9)
+    {
         return Err(InertiaProblem::NotSymmetric);
     }
-    let sym = (i + i.transpose()) * 0.5;
-    let mut p: Vec<f64> = SymmetricEigen::new(sym)
-        .eigenvalues
-        .iter()
-        .copied()
-        .collect();
+    // Normalised by the largest entry so that no intermediate overflows.
+    let sym = (i / scale + i.transpose() / scale) * 0.5;
+    let Some(eig) = SymmetricEigen::try_new(sym, f64::EPSILON, 10_000) else {
+        return Err(InertiaProblem::NotFinite);
+    };
+    let mut p: Vec<f64> = eig.eigenvalues.iter().map(|x| x * scale).collect();
     p.sort_by(f64::total_cmp);
     let principal = [p[0], p[1], p[2]];
     if principal[0] <= 0.0 {
@@ -205,6 +208,8 @@ mod tests {
         let mut a = Matrix3::identity();
         a[(0, 1)] = 0.1;
         assert_eq!(check_inertia(&a), Err(InertiaProblem::NotSymmetric));
+        // Huge but finite entries: no overflow inside the eigen-decomposition.
+        assert!(is_physical_inertia(&(Matrix3::identity() * 1e300)));
         a[(0, 0)] = f64::NAN;
         assert_eq!(check_inertia(&a), Err(InertiaProblem::NotFinite));
     }

@@ -69,6 +69,12 @@ pub(crate) fn non_negative(path: &str, what: &str, x: f64) -> Check<f64> {
 pub(crate) fn unit_axis(path: &str, what: &str, v: [f64; 3]) -> Check<Vector3<f64>> {
     let a = finite3(path, what, v)?;
     let n = a.norm();
+    if !n.is_finite() {
+        return Err(Issue::new(
+            path,
+            format!("{what} is too large, got {}", list(&v)),
+        ));
+    }
     if n > 1e-12 {
         Ok(a / n)
     } else {
@@ -100,6 +106,12 @@ pub(crate) fn orientation(path: &str, link: &LinkSpec) -> Check<UnitQuaternion<f
                 ));
             }
             let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
+            if !quat.norm().is_finite() {
+                return Err(Issue::new(
+                    p,
+                    format!("quat is too large, got {}", list(&q)),
+                ));
+            }
             if quat.norm() <= 1e-12 {
                 return Err(Issue::new(
                     p,
