@@ -726,3 +726,38 @@ fn example_in_the_format_doc_loads() {
     let m = load_str(&doc[start..end], "docs/scene-format.md").unwrap_or_else(|e| panic!("{e}"));
     assert!(m.nv > 0);
 }
+
+#[test]
+fn every_value_of_a_preset_replaced_by_junk_is_reported_inside_the_file() {
+    let src = include_str!("../scenes/birds/bald_ibis.toml");
+    let lines: Vec<&str> = src.lines().collect();
+    for (i, line) in lines.iter().enumerate() {
+        let Some(eq) = line.find(" = ") else { continue };
+        if line.starts_with('#') {
+            continue;
+        }
+        for junk in [
+            "-1",
+            "0",
+            "nan",
+            "\"x\"",
+            "[]",
+            "[0, 0, 0]",
+            "{ a = 1 }",
+            "1e400",
+        ] {
+            let mut mutated = lines.clone();
+            let replaced = format!("{} = {junk}", &line[..eq]);
+            mutated[i] = &replaced;
+            let text = mutated.join("\n");
+            if let Err(e) = load_str(&text, "junk.toml") {
+                assert!(
+                    e.line >= 1 && e.line <= lines.len() && e.column >= 1,
+                    "{e} (line {} set to `{replaced}`)",
+                    i + 1
+                );
+                assert!(!e.message.is_empty());
+            }
+        }
+    }
+}
