@@ -8,10 +8,14 @@ use wingfarm::farm::layout::{BodyGpu, ModelHeader, StepParams};
 
 fn module() -> naga::Module {
     let src = batch_module_source();
-    let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("shader validation: {}", e.emit_to_string(&src)));
+    let module =
+        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("shader validation: {}", e.emit_to_string(&src)));
     module
 }
 
@@ -20,7 +24,13 @@ fn wgsl_struct(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     for (_, ty) in module.types.iter() {
         if ty.name.as_deref() == Some(name) {
             if let naga::TypeInner::Struct { members, span } = &ty.inner {
-                return (*span, members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect());
+                return (
+                    *span,
+                    members
+                        .iter()
+                        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                        .collect(),
+                );
             }
         }
     }
@@ -29,11 +39,23 @@ fn wgsl_struct(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
 
 fn check(module: &naga::Module, name: &str, size: usize, offsets: &[(&str, usize)]) {
     let (wsize, wfields) = wgsl_struct(module, name);
-    assert_eq!(wsize as usize, size, "{name}: WGSL size {wsize} vs Rust size {size}");
-    assert_eq!(wfields.len(), offsets.len(), "{name}: field count WGSL {} vs Rust {}", wfields.len(), offsets.len());
+    assert_eq!(
+        wsize as usize, size,
+        "{name}: WGSL size {wsize} vs Rust size {size}"
+    );
+    assert_eq!(
+        wfields.len(),
+        offsets.len(),
+        "{name}: field count WGSL {} vs Rust {}",
+        wfields.len(),
+        offsets.len()
+    );
     for ((wname, woff), (rname, roff)) in wfields.iter().zip(offsets) {
         assert_eq!(wname, rname, "{name}: field order differs");
-        assert_eq!(*woff as usize, *roff, "{name}.{rname}: WGSL offset {woff} vs Rust offset {roff}");
+        assert_eq!(
+            *woff as usize, *roff,
+            "{name}.{rname}: WGSL offset {woff} vs Rust offset {roff}"
+        );
     }
 }
 
@@ -50,7 +72,12 @@ fn shaders_validate_and_shared_structs_match() {
         size_of::<BodyGpu>(),
         offsets!(BodyGpu; origin_rot, origin_pos, mass, axis0, damping, axis1, kp, com, kd, inertia_o, h, torque_limit, ids, drive, motion),
     );
-    check(&m, "ModelHeader", size_of::<ModelHeader>(), offsets!(ModelHeader; gravity, n_bodies, nq, nv, _pad));
+    check(
+        &m,
+        "ModelHeader",
+        size_of::<ModelHeader>(),
+        offsets!(ModelHeader; gravity, n_bodies, nq, nv, _pad),
+    );
     check(
         &m,
         "StepParams",
@@ -64,6 +91,9 @@ fn entry_points_exist() {
     let m = module();
     let names: Vec<_> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
     for e in ["step_batch", "probe_dynamics"] {
-        assert!(names.contains(&e), "entry point {e} missing; have {names:?}");
+        assert!(
+            names.contains(&e),
+            "entry point {e} missing; have {names:?}"
+        );
     }
 }

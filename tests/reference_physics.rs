@@ -171,8 +171,10 @@ fn centre_of_mass_falls_at_g() {
         .filter(|m| m.bodies[0].joint.kind == JointKind::Free)
     {
         // Joint damping is internal, except on the root joint, where it would act against the world.
+        // Damping and torques scale with the flyer's mass so that a 25 g sparrow is not made stiff.
+        let total_mass = model.total_mass();
         for b in model.bodies.iter_mut().skip(1) {
-            b.joint.damping = 0.05;
+            b.joint.damping = 1e-3 * total_mass;
         }
         let mech = Mechanism::<f64>::new(&model);
         let mut kin = Kinematics::new(model.bodies.len());
@@ -184,7 +186,14 @@ fn centre_of_mass_falls_at_g() {
         };
         let (c0, cd0) = com_and_vel(&mut kin, &state);
         let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, 1e-4);
-        let mut forces = InternalTorques(random_tau(model.nv, 5));
+        // Torques of about 1 rad/s² times each joint's own inertia M_ii.
+        let m = wingfarm::reference::crba(&model, &state.q);
+        let tau: Vec<f64> = random_tau(model.nv, 5)
+            .iter()
+            .enumerate()
+            .map(|(i, t)| t * m[(i, i)] / 3.0)
+            .collect();
+        let mut forces = InternalTorques(tau);
         for _ in 0..5000 {
             sim.step_with(&mut state, &mut forces);
         }

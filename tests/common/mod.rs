@@ -157,8 +157,10 @@ pub fn presets() -> Vec<Model> {
         })
         .unwrap_or_default();
     paths.sort();
-    let _ = paths;
-    Vec::new() // MERGE-SCENE: load each preset
+    paths
+        .iter()
+        .map(|p| wingfarm::scene::load(p).unwrap_or_else(|e| panic!("{e}")))
+        .collect()
 }
 
 /// Random models of every root kind plus the presets: the mechanisms the physics tests run on.
