@@ -161,7 +161,7 @@ fn articulated_body<T: Real>(
         let b = &mech.bodies[i];
         let vi = ws.kin.vel[i];
         ws.c[i] = vi.cross_motion(&ws.kin.joint_vel[i]);
-        ws.ia[i] = b.inertia.to_art();
+        ws.ia[i] = b.inertia_art;
         ws.pa[i] = vi.cross_force(&b.inertia.mul_motion(&vi));
         if !fext.is_empty() {
             ws.pa[i] -= body_force(mech, &ws.kin, i, &fext[i]);
@@ -346,7 +346,7 @@ pub fn mass_matrix<T: Real>(mech: &Mechanism<T>, ws: &mut Workspace<T>, q: &[T])
     let n = mech.bodies.len();
     for (i, b) in mech.bodies.iter().enumerate() {
         ws.kin.xform[i] = b.xform(q);
-        ws.ia[i] = b.inertia.to_art();
+        ws.ia[i] = b.inertia_art;
     }
     // Composite inertias: Ic_parent += X_iᵀ Ic_i X_i (leaves first).
     for i in (0..n).rev() {

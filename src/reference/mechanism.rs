@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::Real;
-use super::spatial::{MotionVec, RigidInertia, Xform};
+use super::spatial::{ArtInertia, MotionVec, RigidInertia, Xform, skew};
 use crate::model::{Actuation, JointKind, Model, Motion};
 
 /// Joint type with axes in the scalar type (unit vectors in the joint frame).
@@ -30,6 +30,11 @@ pub struct BodyParams<T: Real> {
     pub nv: usize,
     /// Spatial inertia about the body origin, body coordinates.
     pub inertia: RigidInertia<T>,
+    /// The same inertia as a general 6×6 (the articulated inertia of a lone body).
+    pub inertia_art: ArtInertia<T>,
+    /// For revolute joints: R_o [a]× and R_o [a]×², so that
+    /// R_o Rot(a, q) = R_o + sin q · R_o[a]× + (1 − cos q) · R_o[a]×² (Rodrigues).
+    pub origin_k: [Matrix3<T>; 2],
     pub mass: T,
     /// Centre of mass in the body frame, m.
     pub com: Vector3<T>,
@@ -77,15 +82,26 @@ impl<T: Real> Mechanism<T> {
                 };
                 let com = vec3(&b.com);
                 let inertia_com = b.inertia.map(real);
+                let inertia = RigidInertia::from_com(real(b.mass), com, inertia_com);
+                let origin_rot: Matrix3<T> = b.origin_rot.to_rotation_matrix().matrix().map(real);
+                let origin_k = match &joint {
+                    JointType::Revolute(a) => {
+                        let k = skew(a);
+                        [origin_rot * k, origin_rot * k * k]
+                    }
+                    _ => [Matrix3::zeros(); 2],
+                };
                 BodyParams {
                     parent: b.parent,
-                    origin_rot: b.origin_rot.to_rotation_matrix().matrix().map(real),
+                    origin_rot,
+                    origin_k,
+                    inertia_art: inertia.to_art(),
                     origin_pos: vec3(&b.origin_pos),
                     joint,
                     q_index: b.joint.q_index,
                     v_index: b.joint.v_index,
                     nv: b.joint.kind.nv(),
-                    inertia: RigidInertia::from_com(real(b.mass), com, inertia_com),
+                    inertia,
                     mass: real(b.mass),
                     com,
                     damping: real(b.joint.damping),
@@ -162,9 +178,13 @@ impl<T: Real> BodyParams<T> {
         let i = self.q_index;
         let (rot, pos) = match &self.joint {
             JointType::Fixed => (self.origin_rot, self.origin_pos),
-            JointType::Revolute(a) => {
-                let r = axis_angle(a, q[i]);
-                (self.origin_rot * r, self.origin_pos)
+            JointType::Revolute(_) => {
+                let (s, c) = q[i].sin_cos();
+                let [k1, k2] = &self.origin_k;
+                (
+                    self.origin_rot + k1 * s + k2 * (T::one() - c),
+                    self.origin_pos,
+                )
             }
             JointType::Prismatic(a) => (
                 self.origin_rot,
