@@ -2,6 +2,10 @@
 // ordered list of stages: set_prescribed -> kinematics -> forces -> dynamics -> integrate.
 
 @group(0) @binding(7) var<storage, read_write> probe_out: array<f32>;
+// Steps each candidate has completed since its upload (diverged candidates stop counting). Some adapters cut long invocations short:
+// llvmpipe stops every loop of an invocation after a budget of loop iterations (about 65 k), so
+// the host checks this count and sizes its dispatches by calibration.
+@group(0) @binding(8) var<storage, read_write> progress: array<u32>;
 
 var<private> q0: array<f32, MAX_NQ>;
 var<private> v0: array<f32, MAX_NV>;
@@ -41,33 +45,42 @@ fn state_is_bad() -> bool {
     return false;
 }
 
-fn step_euler(t: f32, dt: f32) {
-    derivative(t);
-    for (var i = 0u; i < model.nv; i++) { v[i] += qdd[i] * dt; }
-    integrate_positions(dt);
-}
-
-fn step_rk4(t: f32, dt: f32) {
-    for (var i = 0u; i < model.nq; i++) { q0[i] = q[i]; acc_q[i] = 0.0; }
-    for (var i = 0u; i < model.nv; i++) { v0[i] = v[i]; acc_v[i] = 0.0; }
-    let stage_t = array<f32, 4>(t, t + 0.5 * dt, t + 0.5 * dt, t + dt);
-    let stage_h = array<f32, 4>(0.5 * dt, 0.5 * dt, dt, 0.0);
-    let weight = array<f32, 4>(1.0, 2.0, 2.0, 1.0);
-    for (var k = 0u; k < 4u; k++) {
-        derivative(stage_t[k]);
-        // acc += w_k k_k; next stage state x0 + h_k k_k
-        for (var i = 0u; i < model.nq; i++) {
-            acc_q[i] += weight[k] * qdot[i];
-            q[i] = q0[i] + stage_h[k] * qdot[i];
-        }
-        for (var i = 0u; i < model.nv; i++) {
-            acc_v[i] += weight[k] * qdd[i];
-            v[i] = v0[i] + stage_h[k] * qdd[i];
+// One step of dt from t. Euler has one stage, RK4 four; both go through the single call site of
+// `derivative` (one inlined copy keeps the kernel small for drivers that compile it, e.g. llvmpipe).
+fn advance(t: f32, dt: f32) {
+    let rk4 = params.integrator == 1u;
+    if (rk4) {
+        for (var i = 0u; i < model.nq; i++) { q0[i] = q[i]; acc_q[i] = 0.0; }
+        for (var i = 0u; i < model.nv; i++) { v0[i] = v[i]; acc_v[i] = 0.0; }
+    }
+    let n_stages = select(1u, 4u, rk4);
+    for (var k = 0u; k < n_stages; k++) {
+        // RK4 stage k at t + c_k dt, weight w_k, next stage state x0 + h_k k_k.
+        let c = select(0.5, select(0.0, 1.0, k == 3u), k == 0u || k == 3u);
+        derivative(t + c * dt);
+        if (rk4) {
+            let w = select(2.0, 1.0, k == 0u || k == 3u);
+            let h = select(select(dt, 0.0, k == 3u), 0.5 * dt, k < 2u);
+            for (var i = 0u; i < model.nq; i++) {
+                acc_q[i] += w * qdot[i];
+                q[i] = q0[i] + h * qdot[i];
+            }
+            for (var i = 0u; i < model.nv; i++) {
+                acc_v[i] += w * qdd[i];
+                v[i] = v0[i] + h * qdd[i];
+            }
+        } else {
+            // Semi-implicit Euler: v += dt qdd, then positions with the new v.
+            for (var i = 0u; i < model.nv; i++) { v[i] += qdd[i] * dt; }
+            integrate_positions(dt);
         }
     }
-    for (var i = 0u; i < model.nq; i++) { q[i] = q0[i] + acc_q[i] * (dt / 6.0); }
-    for (var i = 0u; i < model.nv; i++) { v[i] = v0[i] + acc_v[i] * (dt / 6.0); }
-    normalize_quaternions();
+    if (rk4) {
+        // x <- x0 + dt/6 (k1 + 2 k2 + 2 k3 + k4)
+        for (var i = 0u; i < model.nq; i++) { q[i] = q0[i] + acc_q[i] * (dt / 6.0); }
+        for (var i = 0u; i < model.nv; i++) { v[i] = v0[i] + acc_v[i] * (dt / 6.0); }
+        normalize_quaternions();
+    }
 }
 
 fn load_state() {
@@ -86,10 +99,12 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (cand >= params.n_candidates) { return; }
     if (status[cand] != STATUS_OK) { return; }
     load_state();
+    var done = 0u;
     for (var s = 0u; s < params.steps; s++) {
         let t = params.t0 + f32(params.step0 + s) * params.dt;
-        if (params.integrator == 0u) { step_euler(t, params.dt); } else { step_rk4(t, params.dt); }
+        advance(t, params.dt);
         set_prescribed(t + params.dt, false);
+        done = s + 1u;
         if (state_is_bad()) {
             // Contained: the candidate stops here, marked; its neighbours are unaffected.
             status[cand] = STATUS_DIVERGED;
@@ -97,6 +112,7 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     store_state();
+    progress[cand] += done;
 }
 
 // Probe of the kinematics and dynamics stages at the stored state (parity tests): writes, per

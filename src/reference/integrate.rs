@@ -43,9 +43,10 @@ impl<T: Real> State<T> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Integrator {
     /// Semi-implicit (symplectic) Euler: v ← v + Δt·v̇(q, v); q ← q ⊕ Δt·v (new v).
-    Euler,
+    /// (The discriminants are the GPU kernels' integrator codes.)
+    Euler = 0,
     /// Classical 4th-order Runge–Kutta on (q, v); quaternions renormalized after the step.
-    Rk4,
+    Rk4 = 1,
 }
 
 /// Actuator joint forces and external body forces as a function of the state.

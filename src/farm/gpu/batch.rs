@@ -16,6 +16,9 @@ use crate::reference::{Integrator, State};
 /// world position (3) and world rotation (9, column-major).
 pub const PROBE_STRIDE: usize = MAX_NV + MAX_BODIES * 12;
 
+/// Steps of the calibration dispatch (also the cap of steps per dispatch).
+pub const CALIBRATION_STEPS: u32 = 256;
+
 /// One candidate's probe: the dynamics stage's q̈ and the kinematics stage's world poses.
 #[derive(Clone, Debug)]
 pub struct Probe {
@@ -39,7 +42,11 @@ pub struct GpuBatch {
     status: wgpu::Buffer,
     tau: wgpu::Buffer,
     probe: wgpu::Buffer,
+    progress: wgpu::Buffer,
     staging: wgpu::Buffer,
+    /// Most steps one dispatch may ask of an invocation on this adapter, per integrator
+    /// (Euler, RK4), found by calibration.
+    max_steps: [u32; 2],
     bind_group: wgpu::BindGroup,
     step_pipeline: wgpu::ComputePipeline,
     probe_pipeline: wgpu::ComputePipeline,
@@ -100,6 +107,7 @@ impl GpuBatch {
         let status = storage(&device, "status", capacity * 4);
         let tau = storage(&device, "tau_in", capacity * MAX_NV * f);
         let probe = storage(&device, "probe", capacity * PROBE_STRIDE * f);
+        let progress = storage(&device, "progress", capacity.max(1) * 4);
         let staging_bytes = (capacity * MAX_NQ.max(PROBE_STRIDE) * f).max(16);
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -119,6 +127,7 @@ impl GpuBatch {
                 layout_entry(5, Storage { read_only: false }),
                 layout_entry(6, Storage { read_only: true }),
                 layout_entry(7, Storage { read_only: false }),
+                layout_entry(8, Storage { read_only: false }),
             ],
         });
         let buffers = [
@@ -130,6 +139,7 @@ impl GpuBatch {
             &status,
             &tau,
             &probe,
+            &progress,
         ];
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
@@ -161,7 +171,7 @@ impl GpuBatch {
         };
         let step_pipeline = pipeline("step_batch");
         let probe_pipeline = pipeline("probe_dynamics");
-        Ok(Self {
+        let mut batch = Self {
             queue: ctx.queue.clone(),
             capacity,
             nq: model.nq,
@@ -173,12 +183,43 @@ impl GpuBatch {
             status,
             tau,
             probe,
+            progress,
             staging,
+            max_steps: [CALIBRATION_STEPS; 2],
             bind_group,
             step_pipeline,
             probe_pipeline,
             device,
-        })
+        };
+        batch.calibrate(model)?;
+        Ok(batch)
+    }
+
+    /// Finds how many steps one invocation completes in a single dispatch on this adapter: one
+    /// candidate at rest runs [`CALIBRATION_STEPS`] tiny steps; if it completes fewer, dispatches
+    /// are limited to half of what it completed.
+    fn calibrate(&mut self, model: &Model) -> Result<(), GpuError> {
+        let rest = State {
+            t: 0.0,
+            q: model.neutral_q().iter().map(|&x| x as f32).collect(),
+            v: vec![0.0; model.nv],
+        };
+        for (k, integrator) in [Integrator::Euler, Integrator::Rk4].into_iter().enumerate() {
+            self.upload(std::slice::from_ref(&rest), None);
+            self.dispatch_steps(1, CALIBRATION_STEPS, 0, 1e-7, 0.0, integrator);
+            let done = self.read_u32(&self.progress, 1)?[0];
+            self.max_steps[k] = if done >= CALIBRATION_STEPS {
+                CALIBRATION_STEPS
+            } else {
+                (done / 2).max(1)
+            };
+        }
+        Ok(())
+    }
+
+    /// Most steps per dispatch on this adapter for `integrator` (see [`GpuBatch::run`]).
+    pub fn max_steps_per_dispatch(&self, integrator: Integrator) -> u32 {
+        self.max_steps[integrator as usize]
     }
 
     /// Candidates the batch holds.
@@ -213,6 +254,8 @@ impl GpuBatch {
             .write_buffer(&self.tau, 0, bytemuck::cast_slice(&ts));
         self.queue
             .write_buffer(&self.status, 0, bytemuck::cast_slice(&vec![0u32; n]));
+        self.queue
+            .write_buffer(&self.progress, 0, bytemuck::cast_slice(&vec![0u32; n]));
     }
 
     fn dispatch(&self, pipeline: &wgpu::ComputePipeline, params: StepParams) {
@@ -228,8 +271,32 @@ impl GpuBatch {
         self.queue.submit([enc.finish()]);
     }
 
+    fn dispatch_steps(
+        &self,
+        n: usize,
+        steps: u32,
+        step0: u32,
+        dt: f32,
+        t0: f32,
+        integrator: Integrator,
+    ) {
+        self.dispatch(
+            &self.step_pipeline,
+            StepParams {
+                n_candidates: n as u32,
+                steps,
+                step0,
+                integrator: integrator as u32,
+                dt,
+                t0,
+                ..StepParams::zeroed()
+            },
+        );
+    }
+
     /// Advances the first `n` candidates by `steps` steps of `dt` from time `t0`, in dispatches of
-    /// at most `steps_per_dispatch` steps.
+    /// at most `steps_per_dispatch` steps (and never more than the adapter completes in one
+    /// invocation). Fails if any candidate that did not diverge completed fewer steps.
     pub fn run(
         &self,
         n: usize,
@@ -238,27 +305,32 @@ impl GpuBatch {
         t0: f32,
         integrator: Integrator,
         steps_per_dispatch: u32,
-    ) {
+    ) -> Result<(), GpuError> {
+        let per = steps_per_dispatch
+            .max(1)
+            .min(self.max_steps_per_dispatch(integrator));
         let mut done = 0;
         while done < steps {
-            let k = steps_per_dispatch.max(1).min(steps - done);
-            self.dispatch(
-                &self.step_pipeline,
-                StepParams {
-                    n_candidates: n as u32,
-                    steps: k,
-                    step0: done,
-                    integrator: match integrator {
-                        Integrator::Euler => 0,
-                        Integrator::Rk4 => 1,
-                    },
-                    dt,
-                    t0,
-                    ..StepParams::zeroed()
-                },
-            );
+            let k = per.min(steps - done);
+            self.dispatch_steps(n, k, done, dt, t0, integrator);
             done += k;
         }
+        let progress = self.read_u32(&self.progress, n)?;
+        let status = self.read_u32(&self.status, n)?;
+        for c in 0..n {
+            if status[c] == crate::farm::layout::STATUS_OK && progress[c] != steps {
+                return Err(GpuError::Truncated {
+                    candidate: c,
+                    done: progress[c],
+                    asked: steps,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn read_u32(&self, src: &wgpu::Buffer, n: usize) -> Result<Vec<u32>, GpuError> {
+        Ok(bytemuck::cast_slice(&self.read(src, n * 4)?).to_vec())
     }
 
     fn read(&self, src: &wgpu::Buffer, bytes: usize) -> Result<Vec<u8>, GpuError> {
@@ -292,7 +364,7 @@ impl GpuBatch {
     pub fn download(&self, n: usize, t: f32) -> Result<(Vec<State<f32>>, Vec<u32>), GpuError> {
         let qs: Vec<f32> = bytemuck::cast_slice(&self.read(&self.q, n * MAX_NQ * 4)?).to_vec();
         let vs: Vec<f32> = bytemuck::cast_slice(&self.read(&self.v, n * MAX_NV * 4)?).to_vec();
-        let st: Vec<u32> = bytemuck::cast_slice(&self.read(&self.status, n * 4)?).to_vec();
+        let st = self.read_u32(&self.status, n)?;
         let states = (0..n)
             .map(|c| State {
                 t,

@@ -25,6 +25,14 @@ pub enum GpuError {
     Device { adapter: String, reason: String },
     #[error("{0}")]
     Layout(#[from] crate::farm::layout::LayoutError),
+    #[error(
+        "the adapter completed only {done} of {asked} steps of candidate {candidate} in one run (it cuts long invocations short); use fewer steps per dispatch"
+    )]
+    Truncated {
+        candidate: usize,
+        done: u32,
+        asked: u32,
+    },
     #[error("GPU readback failed: {0}")]
     Readback(String),
 }
