@@ -1,3 +1,7 @@
-fn main() {
-    println!("wingfarm");
+//! The `wingfarm` command line: see `wingfarm --help` and README § "Command line".
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
 }

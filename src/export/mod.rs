@@ -1,1 +1,4 @@
 //! Exporters: trajectory CSV, MJCF.
+
+pub mod csv;
+pub mod mjcf;

@@ -1,0 +1,175 @@
+//! Command-line interface: one module per command, clap derive.
+//!
+//! Exit status: 0 on success; 2 when a scene or state file is invalid (the message is
+//! `error: FILE:LINE:COLUMN: KEY: MESSAGE`) or the command line is malformed (clap); 1 on any other
+//! failure (I/O, no output written).
+
+mod adapters;
+mod check;
+mod export;
+mod output;
+mod simulate;
+mod state_file;
+#[cfg(test)]
+pub(crate) mod testing;
+
+use std::fmt;
+use std::path::Path;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use wingfarm::model::Model;
+
+/// Physically simulated bird flight: articulated birds, reference dynamics, exporters.
+#[derive(Parser, Debug)]
+#[command(name = "wingfarm", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Validate a scene file and summarize the compiled flyer (DOFs, mass, inertia, wingspan, joints).
+    Check(check::Args),
+    /// Simulate a scene with the f64 reference under zero joint torques and write the trajectory as CSV.
+    Simulate(simulate::Args),
+    /// Export a scene to another simulator's format.
+    #[command(subcommand)]
+    Export(export::Format),
+    /// List the GPU adapters wgpu can use (name, backend, device type, driver).
+    Adapters(adapters::Args),
+}
+
+/// A scene or state file error, located in its file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputError {
+    /// The file as given on the command line.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (characters).
+    pub column: usize,
+    /// Dotted path of the offending key, e.g. `joints.l_elbow`.
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}: {}",
+            self.file, self.line, self.column, self.key, self.message
+        )
+    }
+}
+
+impl InputError {
+    /// An error at byte `offset` of `text`.
+    pub fn at(file: &Path, text: &str, offset: usize, key: &str, message: String) -> Self {
+        let (line, column) = line_column(text, offset);
+        InputError {
+            file: file.display().to_string(),
+            line,
+            column,
+            key: key.to_string(),
+            message,
+        }
+    }
+}
+
+/// 1-based (line, column) of byte `offset` in `text`; the column counts characters.
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..text.floor_char_boundary(offset)];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
+}
+
+/// Why a command failed, which decides the exit status.
+#[derive(Debug)]
+pub enum CliError {
+    /// Invalid scene or state file: exit 2, message `FILE:LINE:COLUMN: KEY: MESSAGE`.
+    Input(String),
+    /// Anything else: exit 1.
+    Other(anyhow::Error),
+}
+
+impl From<InputError> for CliError {
+    fn from(e: InputError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+impl From<anyhow::Error> for CliError {
+    fn from(e: anyhow::Error) -> Self {
+        CliError::Other(e)
+    }
+}
+
+impl From<std::io::Error> for CliError {
+    fn from(e: std::io::Error) -> Self {
+        CliError::Other(e.into())
+    }
+}
+
+/// Loads and compiles a scene; any scene error is an input error (exit 2).
+pub fn load_scene(path: &Path) -> Result<Model, CliError> {
+    if let Err(e) = std::fs::metadata(path) {
+        return Err(CliError::Other(anyhow::anyhow!(
+            "cannot read scene {}: {e}",
+            path.display()
+        )));
+    }
+    // TODO(scene): `wingfarm::scene::load(path).map_err(|e| CliError::Input(e.to_string()))`
+    // once the scene loader lands on main.
+    Err(CliError::Other(anyhow::anyhow!(
+        "cannot load {}: the scene loader is not built yet",
+        path.display()
+    )))
+}
+
+/// Parses the command line, runs the command, maps failures to exit statuses.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check(a) => check::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Export(f) => export::run(&f),
+        Command::Adapters(a) => adapters::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::Input(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(CliError::Other(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_column_counts_from_one() {
+        let t = "a = 1\nbé = 2\n";
+        assert_eq!(line_column(t, 0), (1, 1));
+        assert_eq!(line_column(t, 6), (2, 1));
+        // 'é' is two bytes but one column.
+        assert_eq!(line_column(t, 9), (2, 3));
+    }
+
+    #[test]
+    fn command_line_is_consistent() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
+}
