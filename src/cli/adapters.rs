@@ -1,4 +1,4 @@
-//! `wingfarm adapters [--json]`: the GPU adapters wgpu finds (all backends).
+//! `wingfarm adapters [--json] [--all]`: the GPU adapters wgpu finds.
 
 use serde::Serialize;
 
@@ -10,6 +10,9 @@ pub struct Args {
     /// Print the list as JSON on stdout (an empty array when there is none).
     #[arg(long)]
     pub json: bool,
+    /// Also probe the secondary backends (OpenGL), which the GPU farm does not use.
+    #[arg(long)]
+    pub all: bool,
 }
 
 /// One adapter.
@@ -27,11 +30,16 @@ pub struct AdapterSummary {
     pub device: u32,
 }
 
-/// Every adapter of every backend wgpu was built with (honours `WGPU_BACKEND`).
-pub fn list() -> Vec<AdapterSummary> {
-    let instance =
-        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+/// The adapters of the primary backends (Vulkan, Metal, DX12, WebGPU), or of every backend when
+/// `all`; `WGPU_BACKEND` narrows the set further.
+pub fn list(all: bool) -> Vec<AdapterSummary> {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    if !all {
+        desc.backends &= wgpu::Backends::PRIMARY;
+    }
+    let backends = desc.backends;
+    let instance = wgpu::Instance::new(desc);
+    pollster::block_on(instance.enumerate_adapters(backends))
         .into_iter()
         .map(|a| {
             let i = a.get_info();
@@ -50,14 +58,21 @@ pub fn list() -> Vec<AdapterSummary> {
 
 /// Runs `adapters`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let adapters = list();
+    let adapters = list(args.all);
     if args.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&adapters).map_err(|e| CliError::Other(e.into()))?
         );
     } else if adapters.is_empty() {
-        println!("no GPU adapter found (wgpu enumerated every backend); GPU farms are unavailable");
+        println!(
+            "no GPU adapter found (backends probed: {}); GPU farms are unavailable",
+            if args.all {
+                "all"
+            } else {
+                "primary: Vulkan, Metal, DX12, WebGPU"
+            }
+        );
     } else {
         for (k, a) in adapters.iter().enumerate() {
             println!(

@@ -303,8 +303,15 @@ fn print_text(path: &std::path::Path, s: &Summary) {
         s.gravity[0], s.gravity[1], s.gravity[2], s.air_density
     );
     println!("  joints:");
+    let w = s
+        .joints
+        .iter()
+        .map(|j| j.name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
     println!(
-        "    {:<18} {:<10} {:<22} {:<20} {:>8} {:>8} {:>8}  actuation",
+        "    {:<w$} {:<10} {:<22} {:<20} {:>8} {:>8} {:>8}  actuation",
         "name", "type", "axis", "limits", "kp", "kd", "damping"
     );
     for j in &s.joints {
@@ -323,7 +330,7 @@ fn print_text(path: &std::path::Path, s: &Summary) {
             None => j.actuation.to_string(),
         };
         println!(
-            "    {:<18} {:<10} {:<22} {:<20} {:>8.4} {:>8.4} {:>8.4}  {}",
+            "    {:<w$} {:<10} {:<22} {:<20} {:>8.4} {:>8.4} {:>8.4}  {}",
             j.name, j.kind, axis, limits, j.kp, j.kd, j.damping, act
         );
     }

@@ -13,12 +13,12 @@ mod state_file;
 #[cfg(test)]
 pub(crate) mod testing;
 
-use std::fmt;
 use std::path::Path;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use wingfarm::model::Model;
+use wingfarm::scene::SceneError;
 
 /// Physically simulated bird flight: articulated birds, reference dynamics, exporters.
 #[derive(Parser, Debug)]
@@ -41,42 +41,15 @@ enum Command {
     Adapters(adapters::Args),
 }
 
-/// A scene or state file error, located in its file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InputError {
-    /// The file as given on the command line.
-    pub file: String,
-    /// 1-based line.
-    pub line: usize,
-    /// 1-based column (characters).
-    pub column: usize,
-    /// Dotted path of the offending key, e.g. `joints.l_elbow`.
-    pub key: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for InputError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}:{}:{}: {}: {}",
-            self.file, self.line, self.column, self.key, self.message
-        )
-    }
-}
-
-impl InputError {
-    /// An error at byte `offset` of `text`.
-    pub fn at(file: &Path, text: &str, offset: usize, key: &str, message: String) -> Self {
-        let (line, column) = line_column(text, offset);
-        InputError {
-            file: file.display().to_string(),
-            line,
-            column,
-            key: key.to_string(),
-            message,
-        }
+/// A [`SceneError`] at byte `offset` of `text` (also used for STATE.toml errors).
+pub fn located(file: &Path, text: &str, offset: usize, key: &str, message: String) -> SceneError {
+    let (line, column) = line_column(text, offset);
+    SceneError {
+        file: file.display().to_string(),
+        line,
+        column,
+        key: key.to_string(),
+        message,
     }
 }
 
@@ -98,8 +71,8 @@ pub enum CliError {
     Other(anyhow::Error),
 }
 
-impl From<InputError> for CliError {
-    fn from(e: InputError) -> Self {
+impl From<SceneError> for CliError {
+    fn from(e: SceneError) -> Self {
         CliError::Input(e.to_string())
     }
 }
@@ -124,12 +97,7 @@ pub fn load_scene(path: &Path) -> Result<Model, CliError> {
             path.display()
         )));
     }
-    // TODO(scene): `wingfarm::scene::load(path).map_err(|e| CliError::Input(e.to_string()))`
-    // once the scene loader lands on main.
-    Err(CliError::Other(anyhow::anyhow!(
-        "cannot load {}: the scene loader is not built yet",
-        path.display()
-    )))
+    wingfarm::scene::load(path).map_err(CliError::from)
 }
 
 /// Parses the command line, runs the command, maps failures to exit statuses.

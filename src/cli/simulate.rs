@@ -10,6 +10,8 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use wingfarm::export::csv::TrajectoryWriter;
 use wingfarm::model::Model;
+use wingfarm::reference::integrate::set_prescribed;
+use wingfarm::reference::{Integrator, Simulator, State, random_state};
 
 use super::output::AtomicFile;
 use super::state_file;
@@ -64,14 +66,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .into());
     }
     let model = load_scene(&args.scene)?;
-    let (mut q, mut v) = initial_state(&model, args)?;
-    state_file::apply_prescribed(&model, 0.0, &mut q, &mut v);
+    let integrator = match args.integrator {
+        IntegratorArg::Euler => Integrator::Euler,
+        IntegratorArg::Rk4 => Integrator::Rk4,
+    };
+    let mut sim = Simulator::new(&model, integrator, args.dt);
+    let mut state = initial_state(&model, args)?;
+    // Prescribed joints start on their motion, as the simulator keeps them.
+    set_prescribed(&sim.mech, state.t, &mut state.q, &mut state.v, None);
     let steps = (args.duration / args.dt).round() as u64;
 
     let mut file = AtomicFile::create(&args.out)?;
     let mut csv = TrajectoryWriter::new(&model, file.writer())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
-    csv.write_state(0.0, &q, &v)
+    csv.write_state(state.t, &state.q, &state.v)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
 
     let bar = ProgressBar::new(steps);
@@ -80,19 +88,18 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let mut stepper = Stepper::new(&model, args.integrator, args.dt, q, v);
     for k in 0..steps {
-        stepper.step();
-        let (t, q, v) = stepper.state();
-        if q.iter().chain(v).any(|x| !x.is_finite()) {
+        sim.step(&mut state);
+        if !state.is_finite() {
             bar.abandon();
             return Err(anyhow::anyhow!(
-                "the state diverged (non-finite) at step {} (t = {t} s); no output written",
-                k + 1
+                "the state diverged (non-finite) at step {} (t = {} s); no output written",
+                k + 1,
+                state.t
             )
             .into());
         }
-        csv.write_state(t, q, v)
+        csv.write_state(state.t, &state.q, &state.v)
             .with_context(|| format!("cannot write {}", args.out.display()))?;
         bar.inc(1);
     }
@@ -109,37 +116,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     Ok(())
 }
 
-fn initial_state(model: &Model, args: &Args) -> Result<(Vec<f64>, Vec<f64>), CliError> {
+/// The state at t = 0: from `--init`, `--random-init`, or the neutral pose at rest.
+fn initial_state(model: &Model, args: &Args) -> Result<State, CliError> {
     if let Some(path) = &args.init {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read state file {}", path.display()))?;
-        return Ok(state_file::parse(path, &text, model)?);
+        let (q, v) = state_file::parse(path, &text, model)?;
+        return Ok(State { t: 0.0, q, v });
     }
     if let Some(seed) = args.random_init {
-        return Ok(Stepper::random_state(model, seed));
+        return Ok(random_state(model, seed));
     }
-    Ok((model.neutral_q(), vec![0.0; model.nv]))
-}
-
-/// The reference simulator seen by this command.
-struct Stepper {
-    // TODO(reference): hold `wingfarm::reference::{Simulator, State}` once the reference lands.
-    t: f64,
-    q: Vec<f64>,
-    v: Vec<f64>,
-}
-
-impl Stepper {
-    fn new(_model: &Model, _integrator: IntegratorArg, _dt: f64, q: Vec<f64>, v: Vec<f64>) -> Self {
-        Stepper { t: 0.0, q, v }
-    }
-    fn step(&mut self) {
-        self.q[0] = f64::NAN;
-    }
-    fn state(&self) -> (f64, &[f64], &[f64]) {
-        (self.t, &self.q, &self.v)
-    }
-    fn random_state(model: &Model, _seed: u64) -> (Vec<f64>, Vec<f64>) {
-        (model.neutral_q(), vec![0.0; model.nv])
-    }
+    Ok(State {
+        t: 0.0,
+        q: model.neutral_q(),
+        v: vec![0.0; model.nv],
+    })
 }

@@ -26,7 +26,9 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 use wingfarm::model::{Actuation, JointKind, Model};
 
-use super::InputError;
+use wingfarm::scene::SceneError;
+
+use super::located;
 
 /// A table's entries: (key, value), both with their spans.
 type Entries<'t, 'i> = Vec<(
@@ -54,11 +56,11 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> InputError {
-        InputError::at(self.file, self.text, span.start, key, message.into())
+    fn err(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> SceneError {
+        located(self.file, self.text, span.start, key, message.into())
     }
 
-    fn number(&self, v: &Spanned<DeValue<'_>>, key: &str) -> Result<f64, InputError> {
+    fn number(&self, v: &Spanned<DeValue<'_>>, key: &str) -> Result<f64, SceneError> {
         let x = match v.get_ref() {
             DeValue::Integer(i) => i64::from_str_radix(&i.as_str().replace('_', ""), i.radix())
                 .map(|i| i as f64)
@@ -86,7 +88,7 @@ impl Ctx<'_> {
         &self,
         v: &Spanned<DeValue<'_>>,
         key: &str,
-    ) -> Result<[f64; N], InputError> {
+    ) -> Result<[f64; N], SceneError> {
         let DeValue::Array(a) = v.get_ref() else {
             return Err(self.err(
                 v.span(),
@@ -115,7 +117,7 @@ impl Ctx<'_> {
         &self,
         v: &'t Spanned<DeValue<'i>>,
         key: &str,
-    ) -> Result<Entries<'t, 'i>, InputError> {
+    ) -> Result<Entries<'t, 'i>, SceneError> {
         let DeValue::Table(t) = v.get_ref() else {
             return Err(self.err(
                 v.span(),
@@ -136,11 +138,11 @@ fn sorted<'t, 'i>(t: &'t DeTable<'i>) -> Entries<'t, 'i> {
 
 /// Reads the initial (q, v) from a STATE.toml text (model conventions: radians, free-joint
 /// v = [ω_body, v_body]).
-pub fn parse(file: &Path, text: &str, model: &Model) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+pub fn parse(file: &Path, text: &str, model: &Model) -> Result<(Vec<f64>, Vec<f64>), SceneError> {
     let ctx = Ctx { file, text };
     let root = DeTable::parse(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
-        ctx.err(span, "(syntax)", e.message().trim().to_string())
+        ctx.err(span, "", e.message().trim().to_string())
     })?;
     let mut q = model.neutral_q();
     let mut v = vec![0.0; model.nv];
@@ -228,7 +230,7 @@ fn lookup<'c>(
     name: &str,
     span: Range<usize>,
     path: &str,
-) -> Result<&'c Coord, InputError> {
+) -> Result<&'c Coord, SceneError> {
     if let Some((_, c, prescribed)) = coords.iter().find(|(n, _, _)| n == name) {
         if *prescribed {
             return Err(ctx.err(
@@ -261,7 +263,7 @@ fn read_base(
     value: &Spanned<DeValue<'_>>,
     q: &mut [f64],
     v: &mut [f64],
-) -> Result<(), InputError> {
+) -> Result<(), SceneError> {
     let entries = ctx.table(value, "base")?;
     let root = &model.bodies[0].joint;
     if root.kind != JointKind::Free {
@@ -319,25 +321,12 @@ fn read_base(
     Ok(())
 }
 
-/// Puts every prescribed joint on its motion at time t: q = q(t), q̇ = q̇(t).
-pub fn apply_prescribed(model: &Model, t: f64, q: &mut [f64], v: &mut [f64]) {
-    for b in &model.bodies {
-        if let Actuation::Prescribed(m) = &b.joint.actuation
-            && b.joint.kind.nv() == 1
-        {
-            let (x, xd, _) = m.eval(t);
-            q[b.joint.q_index] = x;
-            v[b.joint.v_index] = xd;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::cli::testing::bird;
 
-    fn run(text: &str) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+    fn run(text: &str) -> Result<(Vec<f64>, Vec<f64>), SceneError> {
         parse(Path::new("s.toml"), text, &bird())
     }
 
@@ -374,6 +363,6 @@ mod tests {
         assert!(e.message.contains("prescribed"), "{e}");
         let e = run("x = = 1\n").unwrap_err();
         assert_eq!(e.line, 1);
-        assert_eq!(e.key, "(syntax)");
+        assert_eq!(e.key, "");
     }
 }
