@@ -31,11 +31,11 @@ pub enum IntegratorArg {
 pub struct Args {
     /// Scene file (TOML).
     pub scene: PathBuf,
-    /// Simulated time, s. The run takes round(duration / dt) steps.
-    #[arg(long)]
+    /// Simulated time, s (≥ 0). The run takes round(duration / dt) steps.
+    #[arg(long, value_parser = non_negative_seconds)]
     pub duration: f64,
-    /// Time step, s.
-    #[arg(long)]
+    /// Time step, s (> 0).
+    #[arg(long, value_parser = positive_seconds)]
     pub dt: f64,
     /// Integrator.
     #[arg(long, value_enum, default_value_t = IntegratorArg::Rk4)]
@@ -51,20 +51,34 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+fn seconds(s: &str) -> Result<f64, String> {
+    let x: f64 = s.parse().map_err(|e| format!("not a number: {e}"))?;
+    if !x.is_finite() {
+        return Err("must be finite".into());
+    }
+    Ok(x)
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let x = seconds(s)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("must be > 0 s, got {x}"))
+    }
+}
+
+fn non_negative_seconds(s: &str) -> Result<f64, String> {
+    let x = seconds(s)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("must be ≥ 0 s, got {x}"))
+    }
+}
+
 /// Runs `simulate`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    if !(args.dt > 0.0 && args.dt.is_finite()) {
-        return Err(
-            anyhow::anyhow!("--dt must be a positive number of seconds, got {}", args.dt).into(),
-        );
-    }
-    if !(args.duration >= 0.0 && args.duration.is_finite()) {
-        return Err(anyhow::anyhow!(
-            "--duration must be a non-negative number of seconds, got {}",
-            args.duration
-        )
-        .into());
-    }
     let model = load_scene(&args.scene)?;
     let integrator = match args.integrator {
         IntegratorArg::Euler => Integrator::Euler,
