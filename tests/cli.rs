@@ -115,7 +115,7 @@ fn paper_values(stem: &str) -> Option<(usize, f64)> {
         "eagle" => Some((21, 3.7)),
         "raven" => Some((21, 0.5)),
         "sparrow" => Some((21, 0.025)),
-        "ibis" => Some((16, 1.2)),
+        "bald_ibis" => Some((16, 1.2)),
         _ => None,
     }
 }

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::CliError;
+use super::{CliError, emit};
 
 /// Arguments of `adapters`.
 #[derive(clap::Args, Debug)]
@@ -59,13 +59,15 @@ pub fn list(all: bool) -> Vec<AdapterSummary> {
 /// Runs `adapters`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let adapters = list(args.all);
+    use std::fmt::Write as _;
+    let mut o = String::new();
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&adapters).map_err(|e| CliError::Other(e.into()))?
-        );
+        let json =
+            serde_json::to_string_pretty(&adapters).map_err(|e| CliError::Other(e.into()))?;
+        let _ = writeln!(o, "{json}");
     } else if adapters.is_empty() {
-        println!(
+        let _ = writeln!(
+            o,
             "no GPU adapter found (backends probed: {}); GPU farms are unavailable",
             if args.all {
                 "all"
@@ -75,11 +77,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         );
     } else {
         for (k, a) in adapters.iter().enumerate() {
-            println!(
+            let _ = writeln!(
+                o,
                 "{k}: {} — backend {}, type {}, driver {} {}",
                 a.name, a.backend, a.device_type, a.driver, a.driver_info
             );
         }
     }
-    Ok(())
+    emit(&o)
 }

@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use wingfarm::model::{Actuation, JointKind, Model, Motion, Shape};
 
-use super::{CliError, load_scene};
+use super::{CliError, emit, load_scene};
 
 /// Arguments of `check`.
 #[derive(clap::Args, Debug)]
@@ -102,14 +102,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let model = load_scene(&args.scene)?;
     let s = summarize(&model);
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&s).map_err(|e| CliError::Other(e.into()))?
-        );
+        let json = serde_json::to_string_pretty(&s).map_err(|e| CliError::Other(e.into()))?;
+        emit(&format!("{json}\n"))
     } else {
-        print_text(&args.scene, &s);
+        emit(&text(&args.scene, &s))
     }
-    Ok(())
 }
 
 /// World (root-frame) poses of all bodies at the neutral pose: the product of the fixed origins, the
@@ -277,32 +274,38 @@ fn describe_motion(m: &Motion, unit: Option<&str>) -> String {
     }
 }
 
-fn print_text(path: &std::path::Path, s: &Summary) {
+fn text(path: &std::path::Path, s: &Summary) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
     let d = &s.dofs_by_type;
-    println!("{}: ok — flyer `{}`", path.display(), s.name);
-    println!(
+    let _ = writeln!(o, "{}: ok — flyer `{}`", path.display(), s.name);
+    let _ = writeln!(
+        o,
         "  DOFs: {} (free {}, planar {}, revolute {}, prismatic {}); nq = {}, nv = {}; {} fixed joints",
         s.nv, d.free, d.planar, d.revolute, d.prismatic, s.nq, s.nv, d.fixed_joints
     );
-    println!("  bodies: {} ({} links)", s.bodies, s.links);
-    println!("  total mass: {:.6} kg", s.total_mass);
-    println!(
+    let _ = writeln!(o, "  bodies: {} ({} links)", s.bodies, s.links);
+    let _ = writeln!(o, "  total mass: {:.6} kg", s.total_mass);
+    let _ = writeln!(
+        o,
         "  centre of mass (neutral pose, root frame): [{:.5}, {:.5}, {:.5}] m",
         s.com[0], s.com[1], s.com[2]
     );
-    println!("  inertia about the centre of mass (root axes), kg·m²:");
+    let _ = writeln!(o, "  inertia about the centre of mass (root axes), kg·m²:");
     for r in &s.inertia_about_com {
-        println!("    [{:>12.6e} {:>12.6e} {:>12.6e}]", r[0], r[1], r[2]);
+        let _ = writeln!(o, "    [{:>12.6e} {:>12.6e} {:>12.6e}]", r[0], r[1], r[2]);
     }
-    println!(
+    let _ = writeln!(
+        o,
         "  wingspan (extent along root y, neutral pose): {:.4} m",
         s.wingspan
     );
-    println!(
+    let _ = writeln!(
+        o,
         "  gravity: [{}, {}, {}] m/s²; air density {} kg/m³",
         s.gravity[0], s.gravity[1], s.gravity[2], s.air_density
     );
-    println!("  joints:");
+    let _ = writeln!(o, "  joints:");
     let w = s
         .joints
         .iter()
@@ -310,7 +313,8 @@ fn print_text(path: &std::path::Path, s: &Summary) {
         .max()
         .unwrap_or(4)
         .max(4);
-    println!(
+    let _ = writeln!(
+        o,
         "    {:<w$} {:<10} {:<22} {:<20} {:>8} {:>8} {:>8}  actuation",
         "name", "type", "axis", "limits", "kp", "kd", "damping"
     );
@@ -329,11 +333,13 @@ fn print_text(path: &std::path::Path, s: &Summary) {
             Some(m) => format!("{} ({m})", j.actuation),
             None => j.actuation.to_string(),
         };
-        println!(
+        let _ = writeln!(
+            o,
             "    {:<w$} {:<10} {:<22} {:<20} {:>8.4} {:>8.4} {:>8.4}  {}",
             j.name, j.kind, axis, limits, j.kp, j.kd, j.damping, act
         );
     }
+    o
 }
 
 #[cfg(test)]

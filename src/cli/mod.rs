@@ -89,6 +89,18 @@ impl From<std::io::Error> for CliError {
     }
 }
 
+/// Writes command output to stdout; a closed pipe (`wingfarm check … | head`) is not an error.
+pub fn emit(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Other(
+            anyhow::anyhow!("cannot write to stdout: {e}"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Loads and compiles a scene; any scene error is an input error (exit 2).
 pub fn load_scene(path: &Path) -> Result<Model, CliError> {
     if let Err(e) = std::fs::metadata(path) {
