@@ -122,6 +122,7 @@ fn documented_defaults() {
     assert_eq!(m.gravity, nalgebra::Vector3::new(0.0, 0.0, -9.81));
     assert_eq!(m.air_density, 1.225);
     assert_eq!(m.bodies[0].origin_pos.norm(), 0.0);
+    assert_eq!(m.bodies[0].origin_rot, nalgebra::UnitQuaternion::identity());
     assert_eq!(m.bodies[0].com.norm(), 0.0);
     assert_eq!(m.bodies[2].joint.damping, 0.0);
     assert_eq!((m.bodies[2].joint.kp, m.bodies[2].joint.kd), (0.0, 0.0));
@@ -724,4 +725,39 @@ fn example_in_the_format_doc_loads() {
     let end = start + doc[start..].find("```").unwrap();
     let m = load_str(&doc[start..end], "docs/scene-format.md").unwrap_or_else(|e| panic!("{e}"));
     assert!(m.nv > 0);
+}
+
+#[test]
+fn every_value_of_a_preset_replaced_by_junk_is_reported_inside_the_file() {
+    let src = include_str!("../scenes/birds/bald_ibis.toml");
+    let lines: Vec<&str> = src.lines().collect();
+    for (i, line) in lines.iter().enumerate() {
+        let Some(eq) = line.find(" = ") else { continue };
+        if line.starts_with('#') {
+            continue;
+        }
+        for junk in [
+            "-1",
+            "0",
+            "nan",
+            "\"x\"",
+            "[]",
+            "[0, 0, 0]",
+            "{ a = 1 }",
+            "1e400",
+        ] {
+            let mut mutated = lines.clone();
+            let replaced = format!("{} = {junk}", &line[..eq]);
+            mutated[i] = &replaced;
+            let text = mutated.join("\n");
+            if let Err(e) = load_str(&text, "junk.toml") {
+                assert!(
+                    e.line >= 1 && e.line <= lines.len() && e.column >= 1,
+                    "{e} (line {} set to `{replaced}`)",
+                    i + 1
+                );
+                assert!(!e.message.is_empty());
+            }
+        }
+    }
 }
