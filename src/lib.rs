@@ -8,3 +8,4 @@ pub mod export;
 pub mod model;
 pub mod reference;
 pub mod scene;
+pub mod wingbeat;
