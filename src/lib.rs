@@ -4,8 +4,10 @@
 //! SI units) → [`reference`] (the f64 definition of the dynamics, also runnable in f32) and the
 //! [`export`]ers.
 
+pub mod control;
 pub mod export;
 pub mod model;
+pub mod objective;
 pub mod reference;
 pub mod scene;
 pub mod wingbeat;
