@@ -427,5 +427,79 @@ fn trunk_state_from_root_coordinates() {
     assert!((s.pos - (Vector3::new(1.0, 2.0, 3.0) + rot * com)).norm() < 1e-12);
     // v_com = R (v_body + ω × com) = R (1, 0.2, 0)
     assert!((s.vel - rot * Vector3::new(1.0, 0.2, 0.0)).norm() < 1e-12);
-    assert!(rotation_angle(&s.rot, &rot) < 1e-7);
+    assert!(rotation_angle(&s.rot, &rot) < 1e-12);
+}
+
+/// The per-step plumbing of one wingbeat: controller + simulator + accumulator + merging path,
+/// in f64 and f32, on the hand-built test bird falling without aerodynamics.
+#[test]
+fn one_wingbeat_end_to_end() {
+    use wingfarm::control::WingbeatController;
+    use wingfarm::reference::{Integrator, Simulator, State};
+    use wingfarm::wingbeat::testbird::test_bird;
+    use wingfarm::wingbeat::{WingbeatConfig, WingbeatParams};
+
+    fn run<T: wingfarm::reference::Real>() -> ObjectiveTerms {
+        let model = test_bird();
+        let cfg = WingbeatConfig::default();
+        let (a, b) = (
+            WingbeatParams::neutral(),
+            WingbeatParams { values: [0.7; 27] },
+        );
+        let mut ctl = WingbeatController::<T>::new(&model, &cfg, Some(&a), &b, 0.2).unwrap();
+        let dt = 5e-4;
+        let mut sim = Simulator::<T>::new(&model, Integrator::Rk4, dt);
+        let cast = |x: f64| -> T { nalgebra::convert(x) };
+        let mut q: Vec<T> = model.neutral_q().into_iter().map(cast).collect();
+        q[2] = cast(10.0);
+        let mut v = vec![T::zero(); model.nv];
+        v[3] = cast(6.0); // flying +x at 6 m/s
+        let mut state = State {
+            t: ctl.targets.sim_start(),
+            q,
+            v,
+        };
+        let com = model.bodies[0].com;
+        let pts = [Vector3::new(-5.0, 0.0, 10.0), Vector3::new(40.0, 0.0, 10.0)];
+        let path = Path::natural_spline(&pts, &[6.0, 6.0]).unwrap();
+        let start = TrunkState::from_root(&state.q, &state.v, &com);
+        let merge = merging_path(&path, &start.pos, &start.vel, None, &MergeConfig::default());
+        let mut acc = ObjectiveAccumulator::<T>::new();
+        let t_end = ctl.targets.t_end();
+        while state.t < t_end - cast(0.5 * dt) {
+            sim.step_with(&mut state, &mut ctl);
+            let omega = Vector3::new(state.v[0], state.v[1], state.v[2]);
+            let tau = ctl.forearm_torques(state.t, &state.q, &state.v);
+            let up = ctl.targets.is_upstroke(state.t);
+            acc.update(cast(dt), &omega, tau, up, &[]);
+        }
+        assert!(state.is_finite());
+        let end = TrunkState::from_root(&state.q, &state.v, &com);
+        let w = Weights::eagle();
+        let ctx = FinalizeContext {
+            path: &merge.path,
+            hint: None,
+            mass: model.total_mass(),
+            gravity: G,
+            wind: Vector3::zeros(),
+            weights: &w,
+        };
+        acc.finalize(&ctx, &start, &end).terms
+    }
+    let t64 = run::<f64>();
+    let t32 = run::<f32>();
+    for (name, (a, b)) in ["p", "v", "q", "ω", "u"]
+        .iter()
+        .zip(t64.as_array().iter().zip(t32.as_array()))
+    {
+        assert!(a.is_finite() && *a >= 0.0, "E_{name} = {a}");
+        assert!(
+            (a - b).abs() <= 1e-3 * (1.0 + a.abs()),
+            "E_{name}: f64 {a} vs f32 {b}"
+        );
+    }
+    // it fell for a wingbeat: position and velocity errors are clearly non-zero
+    assert!(t64.p > 0.05 && t64.v > 1.0, "{t64:?}");
+    assert!(t64.u > 0.0, "forearm torques in the upstroke");
+    assert_eq!(t64.b, 0.0);
 }

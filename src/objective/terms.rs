@@ -15,13 +15,12 @@
 //! Integrals are accumulated once per simulation step as Σ f(t_k)·Δt (the value at the end of
 //! each step), maxima over the same samples.
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::orientation::{desired_orientation_on_path, rotation_angle};
 use super::path::Path;
 use crate::reference::Real;
-use crate::reference::mechanism::quat_matrix;
 
 /// Weights w of the objective and the mixing constants g_ω, g_u (paper's Table 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -129,14 +128,16 @@ impl TrunkState {
     /// q_p = p + R·com, q̇_p = R(v_body + ω_body × com).
     pub fn from_root<T: Real>(q: &[T], v: &[T], com: &Vector3<f64>) -> Self {
         let f = |x: T| nalgebra::try_convert::<T, f64>(x).unwrap_or(f64::NAN);
-        let rot = quat_matrix(&[f(q[3]), f(q[4]), f(q[5]), f(q[6])]);
+        let quat =
+            UnitQuaternion::from_quaternion(Quaternion::new(f(q[3]), f(q[4]), f(q[5]), f(q[6])));
+        let rot = quat.to_rotation_matrix();
         let p = Vector3::new(f(q[0]), f(q[1]), f(q[2]));
         let w = Vector3::new(f(v[0]), f(v[1]), f(v[2]));
         let vb = Vector3::new(f(v[3]), f(v[4]), f(v[5]));
         Self {
             pos: p + rot * com,
             vel: rot * (vb + w.cross(com)),
-            rot: UnitQuaternion::from_matrix(&rot),
+            rot: quat,
         }
     }
 }
@@ -212,11 +213,10 @@ impl<T: Real> ObjectiveAccumulator<T> {
 
     /// The terms at the end of the wingbeat.
     ///
-    /// `start` and `end` are the trunk at t0 and t1 = t0 + `elapsed`; `path` is the (merging)
-    /// path the wingbeat is measured against, `hint` an arclength near the expected s1 (see
-    /// [`Path::closest_s`]); `mass` the bird's mass (kg), `gravity` and `wind` world vectors.
-    /// The desired orientation falls back on the trunk's forward axis at t1 on near-vertical
-    /// paths.
+    /// `start` and `end` are the trunk at t0 (where accumulation began, e.g. the backed-up
+    /// t_i − t_b) and at t1 = t0 + `elapsed`; `ctx` gives the (merging) path the wingbeat is
+    /// measured against, a hint near the expected s1, the mass, gravity, wind and g_ω, g_u. On
+    /// near-vertical paths the desired facing falls back on the trunk's forward axis at t1.
     pub fn finalize(
         &self,
         ctx: &FinalizeContext<'_>,
