@@ -305,7 +305,6 @@ fn terms_vanish_on_an_exactly_followed_path() {
     let (acc, a, b) = follow(&path, 2.0, 8.0, 0.001, 400, 0.0);
     let t = terms_of(&path, &acc, &a, &b, 5.2);
     assert_all_small(&t, 1e-16, "straight climb");
-    assert_eq!(t.weighted(&Weights::eagle()), t.weighted(&Weights::eagle()));
     assert!(t.weighted(&Weights::eagle()) < 1e-12);
     // level turn of radius 15 m at 9 m/s: banked, yawing at a constant rate
     let pts = circle_points(15.0, 0.0, 1.5 * PI, 121);
@@ -409,6 +408,14 @@ fn diverged_terms_weigh_infinite() {
         (w.p, w.v, w.q, w.omega, w.u, w.b),
         (10000.0, 100.0, 300.0, 2.0, 1.0, 100.0)
     );
+    let e = Weights::default();
+    assert_eq!(
+        (e.p, e.v, e.q, e.omega, e.u, e.b),
+        (1000.0, 10.0, 300.0, 2.0, 1.0, 100.0)
+    );
+    assert_eq!(Weights::raven(), e);
+    let m = MergeConfig::default();
+    assert_eq!((m.distance_factor, m.min_length), (4.0, 1.0));
     let w: Weights = toml::from_str("p = 5.0").unwrap();
     assert_eq!(w.p, 5.0);
     assert_eq!(w.v, Weights::eagle().v);

@@ -175,8 +175,6 @@ fn wingbeat_starts_at_mid_upstroke() {
     assert!(t.is_upstroke(0.0));
     assert!(!t.is_upstroke(beat.duration * 0.5));
     // g1 at mid-upstroke: halfway between u^u and u^d; g2: at its excursion peak u^u
-    let (n, nd) = t.eval_normalized(0.0);
-    p.validate().unwrap();
     let mut q = WingbeatParams::neutral();
     q[wingfarm::wingbeat::params::DIHEDRAL_L_UP] = 0.9;
     q[wingfarm::wingbeat::params::DIHEDRAL_L_DOWN] = 0.1;
@@ -191,7 +189,6 @@ fn wingbeat_starts_at_mid_upstroke() {
     );
     assert!((n2[ROLE_ELBOW] - 0.2).abs() < 1e-12 && nd2[ROLE_ELBOW].abs() < 1e-9);
     assert!((n2[ROLE_WRIST] - 0.2).abs() < 1e-12);
-    let _ = (n, nd);
 }
 
 #[test]

@@ -8,8 +8,8 @@ use crate::reference::Real;
 use crate::reference::mechanism::real;
 
 /// Smallest and largest downstroke fraction that [`phase_transform`] accepts; values outside are
-/// clamped. h′ stays within [1.5π/L − 0.5, …] > 0 for every fraction in (0, 1); the clamp only
-/// bounds the steepest slope (h′ ≤ 14.5 at 0.05).
+/// clamped. h is strictly monotone for every fraction in (0, 1); the clamp only bounds its
+/// steepest slope (h′ ≤ 1.5/(2·0.05) − 0.5 = 14.5).
 pub const DOWNSTROKE_FRACTION_MIN: f64 = 0.05;
 /// See [`DOWNSTROKE_FRACTION_MIN`].
 pub const DOWNSTROKE_FRACTION_MAX: f64 = 0.95;

@@ -35,8 +35,8 @@
 use super::blend::{blend, blend_weight};
 use super::config::{Bound, ConfigError, WingbeatConfig};
 use super::params::{
-    DOWNSTROKE_1, DOWNSTROKE_2, DURATION, N_PER_SIDE, ParamsError, Stroke, TAIL_BEND_DOWN,
-    TAIL_BEND_UP, TAIL_SPREAD, TAIL_TWIST, WingDof, WingbeatParams, wing_index,
+    DOWNSTROKE_1, DOWNSTROKE_2, DURATION, ParamsError, Stroke, TAIL_BEND_DOWN, TAIL_BEND_UP,
+    TAIL_SPREAD, TAIL_TWIST, WingDof, WingbeatParams, wing_index,
 };
 use super::shape::{g1, g2, phase_transform, wrap_phase};
 use crate::model::{Actuation, JointKind, Model};
@@ -214,7 +214,6 @@ impl<T: Real> Beat<T> {
             set(ROLE_FOREARM_TWIST, WingDof::ForearmTwist);
             set(ROLE_WRIST, WingDof::Spread);
         }
-        debug_assert_eq!(2 * N_PER_SIDE, TAIL_BEND_UP);
         u_up[ROLE_TAIL_BEND] = real(p[TAIL_BEND_UP]);
         u_down[ROLE_TAIL_BEND] = real(p[TAIL_BEND_DOWN]);
         u_up[ROLE_TAIL_TWIST] = real(p[TAIL_TWIST]);
