@@ -4,6 +4,7 @@
 //! SI units) → [`reference`] (the f64 definition of the dynamics, also runnable in f32) and the
 //! [`export`]ers.
 
+pub mod aero;
 pub mod export;
 pub mod model;
 pub mod reference;

@@ -1,0 +1,375 @@
+//! Quasi-steady aerodynamics: polars, rigid surfaces cut into segments, flexible feathers, wind.
+//!
+//! Stages (same names as the WGSL kernels): `feathers` (feather fan/twist from q, shaft frames,
+//! overlap scales: [`feathers::feather_frames`]) → `aero` (per segment relative wind, angle of
+//! attack, lift and drag, summed into body forces: [`segment::segment_lift_drag`]). Both run inside
+//! [`AeroForces`], a [`Forces`] model: it ADDS into `fext` (and never touches `tau`), so it
+//! composes with a PD controller.
+//!
+//! Frames and units: segment geometry is in the frame of its body (m, m², unit vectors); relative
+//! air velocity, forces and torques are world-frame (m/s, N, N·m); each body force acts at the
+//! body's centre of mass, the torque collecting Σ x_j × f_j with x_j from the centre of mass to the
+//! segment's force point (Wu & Popović §4.4). Angles are degrees in scene files, radians inside.
+//!
+//! Sign conventions: see [`segment`] (α > 0 when the air hits the lower face, lift toward the
+//! upper normal) and [`feathers`] (bend θ > 0 toward the upper normal).
+
+pub mod feathers;
+pub mod ibis;
+pub mod polar;
+pub mod segment;
+pub mod surface;
+pub mod wind;
+
+use std::collections::BTreeMap;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+pub use feathers::{
+    Feather, FeatherFrame, FeatherGroupSpec, FeatherKind, FeatherPreset, FeatherState, Feathers,
+    SpreadDof, feather_frames,
+};
+pub use ibis::{IbisWing, Side};
+pub use polar::{BuiltinPolar, Curve, Interpolation, Polar, PolarSpec};
+pub use segment::{AlphaMode, LiftDrag, segment_lift_drag};
+pub use surface::{Rectangle, Segment, SegmentGeom, ShapeSpec, SurfaceSpec, Trapezoid};
+pub use wind::{GustSpec, RampShape, Wind, WindSpec};
+
+use crate::model::Model;
+use crate::reference::mechanism::real;
+use crate::reference::{BodyForce, Forces, Kinematics, Mechanism, Real};
+
+/// Errors of compiling an aerodynamics spec.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum AeroError {
+    #[error("{context}: unknown body '{name}'")]
+    UnknownBody { name: String, context: String },
+    #[error("{context}: unknown polar '{name}'")]
+    UnknownPolar { name: String, context: String },
+    #[error("{context}: unknown joint '{name}'")]
+    UnknownJoint { name: String, context: String },
+    #[error("invalid polar: {0}")]
+    InvalidPolar(String),
+    #[error("invalid surface: {0}")]
+    InvalidSurface(String),
+    #[error("invalid feathers: {0}")]
+    InvalidFeathers(String),
+    #[error("invalid wind: {0}")]
+    InvalidWind(String),
+}
+
+/// The aerodynamics of a flyer as written in a scene file.
+///
+/// ```toml
+/// [polars.wing]
+/// type = "builtin"
+/// name = "ibis"
+///
+/// [[surfaces]]
+/// body = "hand_l"
+/// polar = "wing"
+/// shape = { type = "rectangle", centre = [0, 0.1, 0], span = [0, 1, 0], chord = [-1, 0, 0],
+///           normal = [0, 0, 1], span_length = 0.2, chord_length = 0.1, slices = 8 }
+///
+/// [wind]
+/// uniform = [0, 0, 0]
+/// gusts = [{ start = 2.0, duration = 1.0, velocity = [0, 5, 0], ramp = 0.2 }]
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroSpec {
+    /// Named polars referenced by surfaces and feather groups.
+    #[serde(default)]
+    pub polars: BTreeMap<String, PolarSpec>,
+    /// Rigid surfaces.
+    #[serde(default)]
+    pub surfaces: Vec<SurfaceSpec>,
+    /// Feather groups.
+    #[serde(default)]
+    pub feathers: Vec<FeatherGroupSpec>,
+    /// Wind (default still air).
+    #[serde(default)]
+    pub wind: WindSpec,
+}
+
+/// Compiled aerodynamics (flat arrays, SI, radians).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AeroModel<T: Real> {
+    pub polars: Vec<Polar<T>>,
+    pub polar_names: Vec<String>,
+    /// Rigid-surface segments, in spec order.
+    pub segments: Vec<Segment<T>>,
+    pub feathers: Feathers<T>,
+    pub wind: Wind<T>,
+    /// Air density ρ, kg/m³ (from the model).
+    pub air_density: T,
+}
+
+impl AeroSpec {
+    /// Validates and compiles against a model: body and joint names → indices, polar names →
+    /// indices, degrees → radians.
+    pub fn compile<T: Real>(&self, model: &Model) -> Result<AeroModel<T>, AeroError> {
+        let polar_names: Vec<String> = self.polars.keys().cloned().collect();
+        let polars = self
+            .polars
+            .iter()
+            .map(|(name, p)| {
+                p.compile().map_err(|e| match e {
+                    AeroError::InvalidPolar(m) => AeroError::InvalidPolar(format!("'{name}': {m}")),
+                    e => e,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let polar_index = |n: &str| polar_names.iter().position(|p| p == n);
+        let mut segments = Vec::new();
+        for (i, s) in self.surfaces.iter().enumerate() {
+            let ctx = || format!("surface {i}");
+            let body = model
+                .body_index(&s.body)
+                .ok_or_else(|| AeroError::UnknownBody {
+                    name: s.body.clone(),
+                    context: ctx(),
+                })?;
+            let polar = polar_index(&s.polar).ok_or_else(|| AeroError::UnknownPolar {
+                name: s.polar.clone(),
+                context: ctx(),
+            })?;
+            segments.extend(s.compile(body, polar)?);
+        }
+        let feathers = Feathers::compile(model, &self.feathers, &polar_index)?;
+        Ok(AeroModel {
+            polars,
+            polar_names,
+            segments,
+            feathers,
+            wind: self.wind.compile()?,
+            air_density: real(model.air_density),
+        })
+    }
+}
+
+/// Aerodynamic forces on a mechanism: a [`Forces`] model with the feather state and the outputs of
+/// its latest evaluation.
+#[derive(Clone, Debug)]
+pub struct AeroForces<T: Real> {
+    pub model: AeroModel<T>,
+    /// Bend and twist of the feathers; advance with [`AeroForces::update_feathers`] once per step.
+    pub feather_state: FeatherState<T>,
+    /// Angle of attack of each rigid-surface segment at the latest evaluation, rad.
+    pub seg_alpha: Vec<T>,
+    /// Angle of attack of each feather segment at the latest evaluation, rad.
+    pub feather_alpha: Vec<T>,
+    /// Backward speed b_j of each feather at the latest evaluation, m/s.
+    pub backward_speed: Vec<T>,
+    /// Overlap scale of each overlap set at the latest evaluation.
+    pub overlap: Vec<T>,
+    frames: Vec<FeatherFrame<T>>,
+    set_area: Vec<Vector3<T>>,
+    fseg_force: Vec<Vector3<T>>,
+    fseg_centre: Vec<Vector3<T>>,
+    fseg_root: Vec<Vector3<T>>,
+}
+
+/// Geometry of one vane segment (body frame): root P_i, area centre C_i, shaft e_i, normal n_i.
+#[derive(Clone, Copy, Debug)]
+struct VaneSegment<T: Real> {
+    root: Vector3<T>,
+    centre: Vector3<T>,
+    shaft: Vector3<T>,
+    normal: Vector3<T>,
+}
+
+/// Walks the bent segment chain of feather `ft`: Θ_i = Σ_{k≤i} θ_k,
+/// e_i = cos Θ_i e + sin Θ_i n, n_i = cos Θ_i n − sin Θ_i e, P_{i+1} = P_i + ℓ e_i,
+/// C_i = P_i + ½ℓ e_i + δ b_t.
+#[inline]
+fn vane_segments<T: Real>(
+    ft: &Feather<T>,
+    fr: &FeatherFrame<T>,
+    bend: &[T],
+    mut visit: impl FnMut(usize, &VaneSegment<T>),
+) {
+    let ell = ft.length / real::<T>(ft.seg_count as f64);
+    let half = real::<T>(0.5);
+    let offset = fr.trailing * ft.vane_offset;
+    let mut theta = T::zero();
+    let mut p = ft.root;
+    for i in 0..ft.seg_count {
+        theta += bend[ft.seg_start + i];
+        let (s, c) = theta.sin_cos();
+        let e = fr.shaft * c + fr.normal * s;
+        let n = fr.normal * c - fr.shaft * s;
+        let seg = VaneSegment {
+            root: p,
+            centre: p + e * (ell * half) + offset,
+            shaft: e,
+            normal: n,
+        };
+        visit(i, &seg);
+        p += e * ell;
+    }
+}
+
+impl<T: Real> AeroForces<T> {
+    /// Compiles `spec` against `model`.
+    pub fn new(model: &Model, spec: &AeroSpec) -> Result<Self, AeroError> {
+        Ok(Self::from_model(spec.compile(model)?))
+    }
+
+    /// Wraps a compiled model; feathers start unbent.
+    pub fn from_model(model: AeroModel<T>) -> Self {
+        let nf = model.feathers.feathers.len();
+        let ns = model.feathers.segment_count();
+        let nsets = model.feathers.set_names.len();
+        Self {
+            feather_state: FeatherState::new(&model.feathers),
+            seg_alpha: vec![T::zero(); model.segments.len()],
+            feather_alpha: vec![T::zero(); ns],
+            backward_speed: vec![T::zero(); nf],
+            overlap: vec![T::one(); nsets],
+            frames: vec![FeatherFrame::zero(); nf],
+            set_area: vec![Vector3::zeros(); nsets],
+            fseg_force: vec![Vector3::zeros(); ns],
+            fseg_centre: vec![Vector3::zeros(); ns],
+            fseg_root: vec![Vector3::zeros(); ns],
+            model,
+        }
+    }
+
+    /// Advances the feathers' bend and twist by Δt (call once per step after the dynamics step).
+    pub fn update_feathers(&mut self, dt: T) {
+        self.feather_state.update(&self.model.feathers, dt);
+    }
+
+    /// Backward speeds b_j (m/s, one per feather, [`feathers`] module docs) at the given
+    /// kinematics and time, without touching the feather state's equilibria.
+    pub fn backward_speeds(&mut self, kin: &Kinematics<T>, t: T, q: &[T]) -> &[T] {
+        let f = &self.model.feathers;
+        feather_frames(
+            f,
+            &self.feather_state,
+            kin,
+            q,
+            &mut self.frames,
+            &mut self.set_area,
+            &mut self.overlap,
+        );
+        let wind = self.model.wind.velocity(t);
+        for (j, ft) in f.feathers.iter().enumerate() {
+            let last = ft.seg_count - 1;
+            let mut b = T::zero();
+            vane_segments(ft, &self.frames[j], &self.feather_state.bend, |i, s| {
+                if i == last {
+                    let u = kin.point_velocity_world(ft.body, &s.centre) - wind;
+                    let e = kin.world_rot[ft.body] * s.shaft;
+                    b = u.dot(&e).max(T::zero());
+                }
+            });
+            self.backward_speed[j] = b;
+        }
+        &self.backward_speed
+    }
+}
+
+impl<T: Real> Forces<T> for AeroForces<T> {
+    fn apply(
+        &mut self,
+        mech: &Mechanism<T>,
+        kin: &Kinematics<T>,
+        t: T,
+        q: &[T],
+        _v: &[T],
+        _tau: &mut [T],
+        fext: &mut [BodyForce<T>],
+    ) {
+        let m = &self.model;
+        let wind = m.wind.velocity(t);
+        let half_rho = real::<T>(0.5) * m.air_density;
+
+        // Stage aero, rigid surfaces: v = wind − u(centre), f = f_L + f_D, τ = x × f.
+        for (k, s) in m.segments.iter().enumerate() {
+            let rot = &kin.world_rot[s.body];
+            let v = wind - kin.point_velocity_world(s.body, &s.centre);
+            let ld = segment_lift_drag(
+                &v,
+                &(rot * s.normal),
+                &(rot * s.chord),
+                s.alpha_mode,
+                half_rho * s.overlap * s.area,
+                &m.polars[s.polar],
+            );
+            let f = ld.total();
+            let x = rot * (s.centre - mech.bodies[s.body].com);
+            fext[s.body].force += f;
+            fext[s.body].torque += x.cross(&f);
+            self.seg_alpha[k] = ld.alpha;
+        }
+
+        // Stage feathers: shaft frames and overlap scales.
+        let fs = &m.feathers;
+        feather_frames(
+            fs,
+            &self.feather_state,
+            kin,
+            q,
+            &mut self.frames,
+            &mut self.set_area,
+            &mut self.overlap,
+        );
+
+        // Stage aero, feathers: per vane segment, then the spring torques.
+        for (j, ft) in fs.feathers.iter().enumerate() {
+            let rot = &kin.world_rot[ft.body];
+            let com = mech.bodies[ft.body].com;
+            let fr = self.frames[j];
+            let chord = rot * fr.trailing;
+            let area = ft.width * ft.length / real::<T>(ft.seg_count as f64);
+            let q_area = half_rho * self.overlap[ft.set] * area;
+            let polar = &m.polars[ft.polar];
+            let last = ft.seg_count - 1;
+            let (forces, centres, roots) =
+                (&mut self.fseg_force, &mut self.fseg_centre, &mut self.fseg_root);
+            let alphas = &mut self.feather_alpha;
+            let mut back = T::zero();
+            let mut f_body = BodyForce::zero();
+            vane_segments(ft, &fr, &self.feather_state.bend, |i, s| {
+                let u = kin.point_velocity_world(ft.body, &s.centre);
+                let v = wind - u;
+                let ld =
+                    segment_lift_drag(&v, &(rot * s.normal), &chord, ft.alpha_mode, q_area, polar);
+                let f = ld.total();
+                f_body.force += f;
+                f_body.torque += (rot * (s.centre - com)).cross(&f);
+                let k = ft.seg_start + i;
+                forces[k] = rot.tr_mul(&f);
+                centres[k] = s.centre;
+                roots[k] = s.root;
+                alphas[k] = ld.alpha;
+                if i == last {
+                    // b_j = max(0, (u − wind)·e_end)
+                    back = (-v).dot(&(rot * s.shaft)).max(T::zero());
+                }
+            });
+            fext[ft.body].force += f_body.force;
+            fext[ft.body].torque += f_body.torque;
+            self.backward_speed[j] = back;
+
+            // τ_i = h·Σ_{k≥i} (C_k − P_i) × f_k, h = e × n (body frame), accumulated tip → root.
+            let h = fr.shaft.cross(&fr.normal);
+            let mut f_acc = Vector3::zeros();
+            let mut m_acc = Vector3::zeros();
+            for i in (ft.seg_start..ft.seg_start + ft.seg_count).rev() {
+                f_acc += self.fseg_force[i];
+                m_acc += self.fseg_centre[i].cross(&self.fseg_force[i]);
+                let tau = h.dot(&(m_acc - self.fseg_root[i].cross(&f_acc)));
+                self.feather_state.bend_eq[i] = tau * fs.seg_compliance[i];
+            }
+            // τ_open = a·Σ_k (C_k − P_0) × f_k, a = −side·e; stiff in the closing sense.
+            let axis = fr.shaft * (-ft.side);
+            let tau_open = axis.dot(&(m_acc - ft.root.cross(&f_acc)));
+            self.feather_state.twist_eq[j] = tau_open.max(T::zero()) * ft.twist_compliance_open
+                + tau_open.min(T::zero()) * ft.twist_compliance_closed;
+        }
+    }
+}
