@@ -287,9 +287,7 @@ impl<T: Real> Feathers<T> {
     #[inline]
     pub fn spread_fraction(&self, g: usize, q: &[T]) -> T {
         let grp = &self.groups[g];
-        grp.terms
-            .iter()
-            .fold(grp.offset, |s, &(i, c)| s + c * q[i])
+        grp.terms.iter().fold(grp.offset, |s, &(i, c)| s + c * q[i])
     }
 
     /// Validates and compiles feather groups against a model (bodies and joints by name).
@@ -433,8 +431,8 @@ impl<T: Real> Feathers<T> {
                     0.0
                 };
                 let lerp = |a: [f64; 2]| a[0] + (a[1] - a[0]) * u;
-                let root =
-                    Vector3::from(g.root_first) + (Vector3::from(g.root_last) - Vector3::from(g.root_first)) * u;
+                let root = Vector3::from(g.root_first)
+                    + (Vector3::from(g.root_last) - Vector3::from(g.root_first)) * u;
                 let (len, width) = (lerp(g.length), lerp(g.width));
                 let fan_f = lerp(g.fan_folded) * deg;
                 let fan_s = lerp(g.fan_spread) * deg;
@@ -605,8 +603,7 @@ pub fn feather_frames<T: Real>(
         if ft.prev_in_set != usize::MAX {
             // Quad (r_prev, r_j, t_j, t_prev): vector area ½ (t_j − r_prev) × (t_prev − r_j).
             let pr = &frames[ft.prev_in_set];
-            set_area[ft.set] +=
-                (tip_w - pr.root_world).cross(&(pr.tip_world - root_w)) * half;
+            set_area[ft.set] += (tip_w - pr.root_world).cross(&(pr.tip_world - root_w)) * half;
         }
     }
     for s in 0..overlap.len() {
@@ -770,7 +767,10 @@ impl FeatherPreset {
         // backward (−x), positive fan turns them inward (toward −y) as the wing folds.
         let total = forearm[0].1 + forearm[1].1;
         let n0 = ((self.secondaries as f64) * forearm[0].1 / total).round() as usize;
-        let counts = [n0.max(1), (self.secondaries - n0.min(self.secondaries)).max(1)];
+        let counts = [
+            n0.max(1),
+            (self.secondaries - n0.min(self.secondaries)).max(1),
+        ];
         for (k, (body, len)) in forearm.iter().enumerate() {
             out.push(FeatherGroupSpec {
                 count: counts[k],

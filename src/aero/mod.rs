@@ -328,8 +328,11 @@ impl<T: Real> Forces<T> for AeroForces<T> {
             let q_area = half_rho * self.overlap[ft.set] * area;
             let polar = &m.polars[ft.polar];
             let last = ft.seg_count - 1;
-            let (forces, centres, roots) =
-                (&mut self.fseg_force, &mut self.fseg_centre, &mut self.fseg_root);
+            let (forces, centres, roots) = (
+                &mut self.fseg_force,
+                &mut self.fseg_centre,
+                &mut self.fseg_root,
+            );
             let alphas = &mut self.feather_alpha;
             let mut back = T::zero();
             let mut f_body = BodyForce::zero();

@@ -118,17 +118,35 @@ pub enum BuiltinPolar {
 /// (the curve must rise through x2 to the positive stall x3); x0 mirrors x4 (c_l(−90°) = −c_l(90°)),
 /// the shape of a lift curve that decays after stall on both sides.
 pub const EAGLE_POINTS: ([[f64; 2]; 5], [[f64; 2]; 3]) = (
-    [[-90.0, -0.5], [-10.0, -1.26], [-5.0, 0.0], [15.0, 1.8], [90.0, 0.5]],
+    [
+        [-90.0, -0.5],
+        [-10.0, -1.26],
+        [-5.0, 0.0],
+        [15.0, 1.8],
+        [90.0, 0.5],
+    ],
     [[-90.0, 2.0], [0.0, 0.02], [90.0, 2.0]],
 );
 /// See [`EAGLE_POINTS`].
 pub const RAVEN_POINTS: ([[f64; 2]; 5], [[f64; 2]; 3]) = (
-    [[-90.0, -0.5], [-10.0, -0.8], [-5.0, 0.0], [15.0, 1.6], [90.0, 0.5]],
+    [
+        [-90.0, -0.5],
+        [-10.0, -0.8],
+        [-5.0, 0.0],
+        [15.0, 1.6],
+        [90.0, 0.5],
+    ],
     [[-90.0, 2.0], [0.0, 0.02], [90.0, 2.0]],
 );
 /// See [`EAGLE_POINTS`].
 pub const SPARROW_POINTS: ([[f64; 2]; 5], [[f64; 2]; 3]) = (
-    [[-90.0, -1.0], [-15.0, -2.4], [-5.0, 0.0], [15.0, 3.0], [90.0, 1.0]],
+    [
+        [-90.0, -1.0],
+        [-15.0, -2.4],
+        [-5.0, 0.0],
+        [15.0, 3.0],
+        [90.0, 1.0],
+    ],
     [[-90.0, 1.0], [0.0, 0.01], [90.0, 1.0]],
 );
 
@@ -307,7 +325,8 @@ impl PolarSpec {
             } => {
                 check_values(rows.iter().flat_map(|r| [r[1], r[2]]))?;
                 check_points("table", rows.iter().map(|r| r[0]))?;
-                let col = |c: usize| -> Vec<[f64; 2]> { rows.iter().map(|r| [r[0], r[c]]).collect() };
+                let col =
+                    |c: usize| -> Vec<[f64; 2]> { rows.iter().map(|r| [r[0], r[c]]).collect() };
                 Ok(Polar {
                     lift: held_table(&col(1), *interpolation),
                     drag: held_table(&col(2), *interpolation),
@@ -373,7 +392,9 @@ fn check_values(mut v: impl Iterator<Item = f64>) -> Result<(), AeroError> {
     if v.all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(AeroError::InvalidPolar("coefficients must be finite".into()))
+        Err(AeroError::InvalidPolar(
+            "coefficients must be finite".into(),
+        ))
     }
 }
 
@@ -387,7 +408,9 @@ fn check_points(what: &str, angles: impl Iterator<Item = f64>) -> Result<(), Aer
         )));
     }
     if !a.iter().all(|x| x.is_finite()) {
-        return Err(AeroError::InvalidPolar(format!("{what}: angles must be finite")));
+        return Err(AeroError::InvalidPolar(format!(
+            "{what}: angles must be finite"
+        )));
     }
     for (i, w) in a.windows(2).enumerate() {
         if w[1] <= w[0] {

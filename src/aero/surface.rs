@@ -329,7 +329,11 @@ impl SurfaceSpec {
     }
 
     /// Compiled segments, given the resolved body and polar indices.
-    pub fn compile<T: Real>(&self, body: usize, polar: usize) -> Result<Vec<Segment<T>>, AeroError> {
+    pub fn compile<T: Real>(
+        &self,
+        body: usize,
+        polar: usize,
+    ) -> Result<Vec<Segment<T>>, AeroError> {
         let (alpha_mode, overlap) = (self.alpha, self.overlap);
         if !(overlap.is_finite() && overlap >= 0.0) {
             return Err(AeroError::InvalidSurface(format!(
