@@ -437,8 +437,18 @@ fn mirrored_wings_in_symmetric_flow_give_no_side_force_roll_or_yaw() {
     aero_support::set_joint(&model, &mut q, "tail_spread", 0.3, false);
     // Symmetric wind: in the x–z plane.
     aero.model.wind = Wind::uniform(Vector3::new(-2.0, 0.0, 1.0));
-    for (k, x) in aero.feather_state.bend.iter_mut().enumerate() {
-        *x = 0.0 * k as f64;
+    // Bend and twist the feathers symmetrically (the right side repeats the left's layout).
+    let fs = &aero.model.feathers;
+    let half = (fs.feathers.len() - FeatherPreset::RAVEN.rectrices) / 2;
+    let seg_half = fs.feathers[half].seg_start;
+    for i in 0..seg_half {
+        let b = 0.05 * (i as f64).sin();
+        aero.feather_state.bend[i] = b;
+        aero.feather_state.bend[i + seg_half] = b;
+    }
+    for j in 0..half {
+        aero.feather_state.twist[j] = 0.1 * (j as f64).cos();
+        aero.feather_state.twist[j + half] = 0.1 * (j as f64).cos();
     }
     let f = eval(&mut aero, &model, 0.0, &q, &v);
     let (force, moment) = resultant(&model, &q, &v, &f);
@@ -452,7 +462,6 @@ fn mirrored_wings_in_symmetric_flow_give_no_side_force_roll_or_yaw() {
     assert!(moment.z.abs() < 1e-12 * scale, "yaw moment {}", moment.z);
     // Feather equilibria mirror too: left and right bend_eq agree.
     let fs = &aero.model.feathers;
-    let half = (fs.feathers.len() - FeatherPreset::RAVEN.rectrices) / 2;
     for j in 0..half {
         let (a, b) = (&fs.feathers[j], &fs.feathers[j + half]);
         for i in 0..a.seg_count {
@@ -984,4 +993,85 @@ fn scene_spec_parses_compiles_and_rejects_mistakes() {
     // Round trip.
     let back: AeroSpec = toml::from_str(&toml::to_string(&spec).unwrap()).unwrap();
     assert_eq!(back, spec);
+}
+
+#[test]
+fn falling_plate_reaches_its_terminal_velocity_in_the_simulator() {
+    use wingfarm::model::{Actuation, Body, Joint};
+    use wingfarm::reference::{Integrator, Simulator, State};
+    // One body on a vertical prismatic joint carrying a horizontal 0.1 m × 0.1 m plate.
+    let mass = 0.1;
+    let model = Model {
+        name: "plate".into(),
+        bodies: vec![Body {
+            name: "plate".into(),
+            link: "plate".into(),
+            parent: None,
+            origin_pos: Vector3::zeros(),
+            origin_rot: nalgebra::UnitQuaternion::identity(),
+            joint: Joint {
+                name: "z".into(),
+                kind: JointKind::Prismatic { axis: Vector3::z() },
+                q_index: 0,
+                v_index: 0,
+                limit: None,
+                damping: 0.0,
+                kp: 0.0,
+                kd: 0.0,
+                torque_limit: None,
+                actuation: Actuation::Passive,
+            },
+            mass,
+            com: Vector3::zeros(),
+            inertia: nalgebra::Matrix3::identity() * 1e-3,
+            shape: None,
+        }],
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        air_density: RHO,
+        nq: 1,
+        nv: 1,
+    };
+    let mut spec = AeroSpec::default();
+    spec.polars.insert(
+        "eagle".into(),
+        PolarSpec::Builtin {
+            name: BuiltinPolar::Eagle,
+        },
+    );
+    spec.surfaces.push(SurfaceSpec {
+        body: "plate".into(),
+        polar: "eagle".into(),
+        alpha: AlphaMode::Tangent,
+        overlap: 1.0,
+        shape: ShapeSpec::Rectangle(Rectangle {
+            centre: [0.0; 3],
+            span: [0.0, 1.0, 0.0],
+            chord: [-1.0, 0.0, 0.0],
+            normal: [0.0, 0.0, 1.0],
+            span_length: 0.1,
+            chord_length: 0.1,
+            slices: 4,
+        }),
+    });
+    let mut aero = AeroForces::<f64>::new(&model, &spec).unwrap();
+    let dt = 1e-3;
+    let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, dt);
+    let mut state = State {
+        t: 0.0,
+        q: vec![0.0],
+        v: vec![0.0],
+    };
+    for _ in 0..8000 {
+        sim.step_with(&mut state, &mut aero);
+        aero.update_feathers(dt);
+    }
+    // Falling face-first, the air comes from below (v·n > 0): α = +90°, c_d(90°) = 2:
+    // v_t = √(2 m g / (ρ c_d a)).
+    let vt = (2.0 * mass * 9.81 / (RHO * 2.0 * 0.01)).sqrt();
+    assert!(
+        (state.v[0] + vt).abs() < 1e-6 * vt,
+        "terminal velocity {} vs {vt}",
+        -state.v[0]
+    );
+    assert!((aero.seg_alpha[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
 }

@@ -39,7 +39,8 @@
 //! a_set of the polygon through the roots and tips of adjacent (unbent) feathers, by the vector
 //! shoelace formula ½|Σ (t_{j+1} − r_j) × (t_j − r_{j+1})| over adjacent pairs — the area of the
 //! polygon's projection on its own plane — and s_set = a_set / Σ a_i; every segment's area is
-//! scaled by s_set, so the scaled areas sum to a_set. A set of one feather has s = 1.
+//! scaled by s_set, so the scaled areas sum to a_set. Capped at s ≤ 1 (feathers spread wider than
+//! their vanes leave gaps; the polygon would count air as vane). A set of one feather has s = 1.
 //!
 //! Backward speed (A6, E_b): b_j = max(0, u·e_end) with u the velocity of feather j's end segment
 //! through the air (segment velocity − wind) and e_end its shaft direction: positive when the
@@ -607,8 +608,9 @@ pub fn feather_frames<T: Real>(
         }
     }
     for s in 0..overlap.len() {
+        // s = min(1, a_set / Σ a_i): a polygon wider than the vanes means gaps, not more vane.
         overlap[s] = if f.set_count[s] > 1 {
-            set_area[s].norm() * f.set_inv_area[s]
+            (set_area[s].norm() * f.set_inv_area[s]).min(T::one())
         } else {
             T::one()
         };
@@ -622,8 +624,10 @@ pub fn feather_frames<T: Real>(
 /// adult dimensions (golden eagle wing chord ≈ 0.6 m, primaries 0.3–0.45 m; common raven
 /// primaries ≈ 0.2–0.3 m, tail ≈ 0.23 m; house sparrow wing length ≈ 0.075 m, tail ≈ 0.058 m).
 /// Stiffness k: sized so that a cruise load (c_l ≈ 1 at q = ½ρV² with V ≈ 12, 10, 8 m/s) on a
-/// whole feather, acting at half its length, bends the root segment by ≈ 0.1 rad:
-/// k ≈ ½ρV²·a·L/2 / 0.1. Time constant T_c ≈ 1/20 of the wingbeat period (Pennycuick's
+/// whole feather, acting at half its length, would bend the root segment by ≈ 0.1 rad:
+/// k ≈ ½ρV²·a·L/2 / 0.1; with the overlap scaling (s ≈ 0.2–0.6) and c_l ≈ 0.7 at 5° the cruise
+/// bend is a few hundredths of a radian (tested), leaving room for the takeoff loads that bend the
+/// eagle's long feathers visibly (Wu & Popović §7). Time constant T_c ≈ 1/20 of the wingbeat period (Pennycuick's
 /// frequency ≈ 3, 4.5, 15 Hz): feathers respond well within a beat, as their natural frequencies
 /// (tens of Hz) are several times the wingbeat frequency. Twist stiffness: an upstroke load of
 /// half the cruise load at the vane offset δ = 0.2 w opens the primaries by ≈ 0.3 rad.
@@ -771,7 +775,16 @@ impl FeatherPreset {
             n0.max(1),
             (self.secondaries - n0.min(self.secondaries)).max(1),
         ];
+        // The fan runs across the whole set: inner secondaries (first link) from the first
+        // value, outer ones (second link) to the last.
+        let n_all = (counts[0] + counts[1]) as f64 - 1.0;
+        let range = |a: [f64; 2], first: usize, last: usize| {
+            let at = |i: usize| a[0] + (a[1] - a[0]) * i as f64 / n_all.max(1.0);
+            [at(first), at(last)]
+        };
         for (k, (body, len)) in forearm.iter().enumerate() {
+            let first = if k == 0 { 0 } else { counts[0] };
+            let last = first + counts[k] - 1;
             out.push(FeatherGroupSpec {
                 count: counts[k],
                 overlap_set: Some("secondaries".into()),
@@ -781,8 +794,8 @@ impl FeatherPreset {
                 trailing: [0.0, -1.0, 0.0],
                 length: [self.secondary_length; 2],
                 width: [self.secondary_width; 2],
-                fan_folded: [50.0, 30.0],
-                fan_spread: [10.0, -10.0],
+                fan_folded: range([50.0, 30.0], first, last),
+                fan_spread: range([10.0, -10.0], first, last),
                 spread: vec![dof(elbow), dof(wrist)],
                 stiffness: [self.secondary_stiffness; 2],
                 ..base(FeatherKind::Secondary, body)
