@@ -244,7 +244,7 @@ pub struct Feather<T: Real> {
     pub alpha_mode: AlphaMode,
 }
 
-/// Spread rule of a group: σ = offset + Σ coeff·q[q_index].
+/// Spread rule of a group: σ = offset + Σ coeff·q_(q_index).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FeatherGroup<T: Real> {
     pub offset: T,
@@ -567,7 +567,7 @@ impl<T: Real> FeatherFrame<T> {
 
 /// Stage `feathers`: fan and twist from q and the state, shaft frames, overlap scale per set.
 ///
-/// (q, φ, kinematics) → frames[j], overlap[set].
+/// (q, φ, kinematics) → `frames[j]`, `overlap[set]`.
 pub fn feather_frames<T: Real>(
     f: &Feathers<T>,
     state: &FeatherState<T>,

@@ -59,9 +59,10 @@ pub enum AeroError {
     InvalidWind(String),
 }
 
-/// The aerodynamics of a flyer as written in a scene file.
+/// The aerodynamics of a flyer as written in a scene file (the scene embeds it as a table).
 ///
-/// ```toml
+/// ```
+/// let spec: wingfarm::aero::AeroSpec = toml::from_str(r#"
 /// [polars.wing]
 /// type = "builtin"
 /// name = "ibis"
@@ -75,6 +76,8 @@ pub enum AeroError {
 /// [wind]
 /// uniform = [0, 0, 0]
 /// gusts = [{ start = 2.0, duration = 1.0, velocity = [0, 5, 0], ramp = 0.2 }]
+/// "#).unwrap();
+/// assert_eq!(spec.surfaces.len(), 1);
 /// ```
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -210,7 +210,7 @@ impl BuiltinPolar {
 
 /// A piecewise cubic Hermite curve y(α) on [−π, π] (α in radians).
 ///
-/// Knots `x[0] = −π < x[1] < … < x[n] = π`; on segment k (x[k] ≤ α < x[k+1]) the cubic has the
+/// Knots `x[0] = −π < x[1] < … < x[n] = π`; on segment k (`x[k] ≤ α < x[k+1]`) the cubic has the
 /// end values `y[k]`, `y[k+1]` and end slopes `m0[k]`, `m1[k]` (per segment, so a piecewise
 /// linear curve is exact: both slopes equal to the secant). Angles outside [−π, π] are wrapped.
 #[derive(Clone, Debug, PartialEq)]

@@ -116,12 +116,14 @@ fn unit_overlap() -> f64 {
 
 /// An aerodynamic surface as written in a scene file.
 ///
-/// ```toml
-/// [[surfaces]]
+/// ```
+/// let s: wingfarm::aero::SurfaceSpec = toml::from_str(r#"
 /// body = "humerus_l"
 /// polar = "ibis"
 /// shape = { type = "trapezoid", root = [0, 0, 0], span = [0, 1, 0], chord = [-1, 0, 0],
 ///           normal = [0, 0, 1], length = 0.134, root_chord = 0.218, tip_chord = 0.2 }
+/// "#).unwrap();
+/// assert_eq!(s.shape.segments().unwrap().len(), 6);
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
