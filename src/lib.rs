@@ -1,9 +1,12 @@
 //! wingfarm: physically simulated bird flight, synthesized by optimizing wingbeats.
 //!
 //! Data flow: `scenes/*.toml` → [`scene`] (parse + validate) → [`model::Model`] (compiled, flat,
-//! SI units) → [`reference`] (the f64 definition of the dynamics, also runnable in f32) and the
-//! [`export`]ers.
+//! SI units) → [`reference`] (the f64 definition of the dynamics, also runnable in f32) with the
+//! force models [`aero`] (quasi-steady aerodynamics, feathers) and [`control`] (PD toward the
+//! [`wingbeat`] targets), scored by the [`objective`]; [`farm`] runs many candidates on a GPU;
+//! [`export`] writes CSV and MJCF.
 
+pub mod aero;
 pub mod control;
 pub mod export;
 pub mod farm;
