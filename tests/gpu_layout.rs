@@ -22,16 +22,17 @@ fn module() -> naga::Module {
 /// (size, [(field, offset)]) of a WGSL struct.
 fn wgsl_struct(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     for (_, ty) in module.types.iter() {
-        if ty.name.as_deref() == Some(name) {
-            if let naga::TypeInner::Struct { members, span } = &ty.inner {
-                return (
-                    *span,
-                    members
-                        .iter()
-                        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-                        .collect(),
-                );
-            }
+        if let (Some(n), naga::TypeInner::Struct { members, span }) =
+            (ty.name.as_deref(), &ty.inner)
+            && n == name
+        {
+            return (
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect(),
+            );
         }
     }
     panic!("struct {name} not found in the WGSL module");
