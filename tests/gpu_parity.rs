@@ -5,11 +5,13 @@
 
 mod common;
 
+use common::ConstantTau;
+
 use wingfarm::farm::gpu::{GpuBatch, GpuContext};
 use wingfarm::model::{Actuation, Model, Motion};
 use wingfarm::reference::{
-    BodyForce, Forces, Integrator, Kinematics, Mechanism, Simulator, State, Workspace,
-    hybrid_dynamics, kinematics, random_state,
+    Integrator, Kinematics, Mechanism, Simulator, State, Workspace, hybrid_dynamics, kinematics,
+    random_state,
 };
 
 fn gpu() -> Option<GpuContext> {
@@ -26,42 +28,6 @@ fn gpu() -> Option<GpuContext> {
             eprintln!("skipping GPU test: {e}");
             None
         }
-    }
-}
-
-/// Constant joint forces given per DOF (for the root too).
-struct ConstantTau(Vec<f64>);
-
-impl Forces<f64> for ConstantTau {
-    fn apply(
-        &mut self,
-        _: &Mechanism<f64>,
-        _: &Kinematics<f64>,
-        _: f64,
-        _: &[f64],
-        _: &[f64],
-        tau: &mut [f64],
-        _: &mut [BodyForce<f64>],
-    ) {
-        tau.copy_from_slice(&self.0);
-    }
-}
-
-/// [`ConstantTau`] in f32.
-struct ConstantTau32(Vec<f32>);
-
-impl Forces<f32> for ConstantTau32 {
-    fn apply(
-        &mut self,
-        _: &Mechanism<f32>,
-        _: &Kinematics<f32>,
-        _: f32,
-        _: &[f32],
-        _: &[f32],
-        tau: &mut [f32],
-        _: &mut [BodyForce<f32>],
-    ) {
-        tau.copy_from_slice(&self.0);
     }
 }
 
@@ -247,7 +213,7 @@ fn whole_runs_match_f64_reference() {
                 let mut forces = ConstantTau(taus[c].clone());
                 let mut sim32 = Simulator::<f32>::new(&model, integrator, dt);
                 let mut s32r = s32[c].clone();
-                let mut forces32 = ConstantTau32(t32[c].clone());
+                let mut forces32 = ConstantTau(t32[c].clone());
                 for _ in 0..steps {
                     sim.step_with(&mut s, &mut forces);
                     sim32.step_with(&mut s32r, &mut forces32);

@@ -2,13 +2,13 @@
 
 mod common;
 
-use common::{max_rel_diff, random_model, root_kinds, test_models};
+use common::{ConstantTau, max_rel_diff, random_model, root_kinds, test_models};
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use wingfarm::model::{Actuation, JointKind, Model, Motion};
 use wingfarm::reference::invariants::{center_of_mass, kinetic_energy, momentum, potential_energy};
 use wingfarm::reference::{
-    BodyForce, Forces, Integrator, Kinematics, Mechanism, Simulator, State, Workspace,
-    forward_dynamics, hybrid_dynamics, inverse_dynamics, kinematics, mass_matrix, random_state,
+    BodyForce, Integrator, Kinematics, Mechanism, Simulator, State, Workspace, forward_dynamics,
+    hybrid_dynamics, inverse_dynamics, kinematics, mass_matrix, random_state,
 };
 
 fn random_tau(nv: usize, seed: u64) -> Vec<f64> {
@@ -143,25 +143,6 @@ fn sim_mech(model: &Model) -> Mechanism<f64> {
     Mechanism::new(model)
 }
 
-/// Constant random torques on every non-root joint: internal forces only.
-struct InternalTorques(Vec<f64>);
-
-impl Forces<f64> for InternalTorques {
-    fn apply(
-        &mut self,
-        mech: &Mechanism<f64>,
-        _: &Kinematics<f64>,
-        _: f64,
-        _: &[f64],
-        _: &[f64],
-        tau: &mut [f64],
-        _: &mut [BodyForce<f64>],
-    ) {
-        let root_nv = mech.bodies[0].nv;
-        tau[root_nv..].copy_from_slice(&self.0[root_nv..]);
-    }
-}
-
 /// With gravity as the only external force, the whole bird's centre of mass falls at g whatever
 /// its joints do (here: driven by constant joint torques, with damping): c(t) = c0 + ċ0 t + ½ g t².
 #[test]
@@ -193,7 +174,14 @@ fn centre_of_mass_falls_at_g() {
             .enumerate()
             .map(|(i, t)| t * m[(i, i)] / 3.0)
             .collect();
-        let mut forces = InternalTorques(tau);
+        // Joint torques are internal forces; the root gets none.
+        let root_nv = model.bodies[0].joint.kind.nv();
+        let tau: Vec<f64> = tau
+            .iter()
+            .enumerate()
+            .map(|(i, t)| if i < root_nv { 0.0 } else { *t })
+            .collect();
+        let mut forces = ConstantTau(tau);
         for _ in 0..5000 {
             sim.step_with(&mut state, &mut forces);
         }

@@ -181,3 +181,21 @@ pub fn max_rel_diff(a: &[f64], b: &[f64], floor: f64) -> f64 {
         .map(|(x, y)| (x - y).abs() / y.abs().max(floor))
         .fold(0.0, f64::max)
 }
+
+/// Constant joint forces, one per DOF (the root's entries too).
+pub struct ConstantTau<T: wingfarm::reference::Real>(pub Vec<T>);
+
+impl<T: wingfarm::reference::Real> wingfarm::reference::Forces<T> for ConstantTau<T> {
+    fn apply(
+        &mut self,
+        _: &wingfarm::reference::Mechanism<T>,
+        _: &wingfarm::reference::Kinematics<T>,
+        _: T,
+        _: &[T],
+        _: &[T],
+        tau: &mut [T],
+        _: &mut [wingfarm::reference::BodyForce<T>],
+    ) {
+        tau.copy_from_slice(&self.0);
+    }
+}
