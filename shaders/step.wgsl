@@ -14,18 +14,16 @@ var<private> acc_v: array<f32, MAX_NV>;
 var<private> cand: u32;
 
 // Stage `forces`: joint forces from outside (tau_in) minus viscous damping; no external forces yet.
-fn forces() {
-    for (var i = 0u; i < model.n_bodies; i++) {
-        let b = bodies[i];
-        for (var k = 0u; k < b.drive.y; k++) {
-            let d = b.ids.w + k;
-            tau[d] = tau_in[cand * MAX_NV + d] - b.damping * v[d];
-        }
-        fext_force[i] = vec3<f32>(0.0);
-        fext_torque[i] = vec3<f32>(0.0);
+fn forces_body(i: u32, vi: u32, nv: u32) {
+    let b = BODIES[i];
+    for (var k = 0u; k < nv; k++) {
+        tau[vi + k] = tau_in[cand * MAX_NV + vi + k] - b.damping * v[vi + k];
     }
+    fext_force[i] = vec3<f32>(0.0);
+    fext_torque[i] = vec3<f32>(0.0);
 }
 
+// (q_dot, q_ddot) at time t; the stage functions are the generated schedule's (one call per body).
 fn derivative(t: f32) {
     set_prescribed(t, true);
     kinematics();
@@ -39,58 +37,28 @@ fn is_bad(x: f32) -> bool {
     return (bitcast<u32>(x) & 0x7f800000u) == 0x7f800000u || abs(x) > 1.0e6;
 }
 
-fn state_is_bad() -> bool {
-    for (var i = 0u; i < model.nq; i++) { if (is_bad(q[i])) { return true; } }
-    for (var i = 0u; i < model.nv; i++) { if (is_bad(v[i])) { return true; } }
-    return false;
-}
-
 // One step of dt from t. Euler has one stage, RK4 four; both go through the single call site of
 // `derivative` (one inlined copy keeps the kernel small for drivers that compile it, e.g. llvmpipe).
 fn advance(t: f32, dt: f32) {
     let rk4 = params.integrator == 1u;
-    if (rk4) {
-        for (var i = 0u; i < model.nq; i++) { q0[i] = q[i]; acc_q[i] = 0.0; }
-        for (var i = 0u; i < model.nv; i++) { v0[i] = v[i]; acc_v[i] = 0.0; }
-    }
+    if (rk4) { rk4_begin(); }
     let n_stages = select(1u, 4u, rk4);
     for (var k = 0u; k < n_stages; k++) {
-        // RK4 stage k at t + c_k dt, weight w_k, next stage state x0 + h_k k_k.
+        // RK4 stage k at t + c_k dt with weight w_k; the next stage starts at x0 + h_k k_k.
         let c = select(0.5, select(0.0, 1.0, k == 3u), k == 0u || k == 3u);
         derivative(t + c * dt);
         if (rk4) {
             let w = select(2.0, 1.0, k == 0u || k == 3u);
             let h = select(select(dt, 0.0, k == 3u), 0.5 * dt, k < 2u);
-            for (var i = 0u; i < model.nq; i++) {
-                acc_q[i] += w * qdot[i];
-                q[i] = q0[i] + h * qdot[i];
-            }
-            for (var i = 0u; i < model.nv; i++) {
-                acc_v[i] += w * qdd[i];
-                v[i] = v0[i] + h * qdd[i];
-            }
+            rk4_stage(w, h);
         } else {
-            // Semi-implicit Euler: v += dt qdd, then positions with the new v.
-            for (var i = 0u; i < model.nv; i++) { v[i] += qdd[i] * dt; }
+            // Semi-implicit Euler: v += dt q_ddot, then positions with the new v.
+            euler_velocity(dt);
             integrate_positions(dt);
         }
     }
-    if (rk4) {
-        // x <- x0 + dt/6 (k1 + 2 k2 + 2 k3 + k4)
-        for (var i = 0u; i < model.nq; i++) { q[i] = q0[i] + acc_q[i] * (dt / 6.0); }
-        for (var i = 0u; i < model.nv; i++) { v[i] = v0[i] + acc_v[i] * (dt / 6.0); }
-        normalize_quaternions();
-    }
-}
-
-fn load_state() {
-    for (var i = 0u; i < model.nq; i++) { q[i] = state_q[cand * MAX_NQ + i]; }
-    for (var i = 0u; i < model.nv; i++) { v[i] = state_v[cand * MAX_NV + i]; }
-}
-
-fn store_state() {
-    for (var i = 0u; i < model.nq; i++) { state_q[cand * MAX_NQ + i] = q[i]; }
-    for (var i = 0u; i < model.nv; i++) { state_v[cand * MAX_NV + i] = v[i]; }
+    // x <- x0 + dt/6 (k1 + 2 k2 + 2 k3 + k4), quaternions renormalized.
+    if (rk4) { rk4_finish(dt); }
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

@@ -7,7 +7,17 @@ use wingfarm::farm::gpu::shaders::batch_module_source;
 use wingfarm::farm::layout::{BodyGpu, ModelHeader, StepParams};
 
 fn module() -> naga::Module {
-    let src = batch_module_source();
+    module_for(
+        &wingfarm::scene::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenes/birds/eagle.toml"
+        )))
+        .unwrap(),
+    )
+}
+
+fn module_for(model: &wingfarm::model::Model) -> naga::Module {
+    let src = batch_module_source(model).unwrap();
     let module =
         naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
     naga::valid::Validator::new(
@@ -96,5 +106,15 @@ fn entry_points_exist() {
             names.contains(&e),
             "entry point {e} missing; have {names:?}"
         );
+    }
+}
+
+/// The generated schedule validates for every preset (each gets its own module).
+#[test]
+fn every_preset_module_validates() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/birds")).unwrap() {
+        let path = entry.unwrap().path();
+        let model = wingfarm::scene::load(&path).unwrap();
+        module_for(&model);
     }
 }

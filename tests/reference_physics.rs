@@ -398,3 +398,66 @@ fn f32_reference_tracks_f64() {
         );
     }
 }
+
+/// Prescribed motion is internal actuation: with no gravity and a free root, linear and angular
+/// momentum stay constant, also across the kinks of a half-sine motion, where the prescribed
+/// velocity jumps and the rest of the bird must take the impulse (regression: the reference once
+/// overwrote the prescribed velocity without any reaction, creating momentum at every kink).
+/// The impulse is applied at the end of the step that holds the kink, so a residual remains that
+/// must shrink with the step.
+#[test]
+fn prescribed_kinks_conserve_momentum() {
+    let mut model = common::presets()
+        .into_iter()
+        .find(|m| m.name == "eagle")
+        .expect("eagle");
+    model.gravity = Vector3::zeros();
+    for b in &mut model.bodies {
+        b.joint.damping = 0.0;
+        b.joint.actuation = match b.joint.name.as_str() {
+            "wrist_l_bend" | "wrist_r_bend" => Actuation::Prescribed(Motion::HalfSine {
+                amplitude: 1.2,
+                frequency: 3.0,
+                phase: 1.0,
+                offset: 0.0,
+            }),
+            "shoulder_l_dihedral" => Actuation::Prescribed(Motion::Sine {
+                amplitude: 0.6,
+                frequency: 3.0,
+                phase: 0.0,
+                offset: 0.1,
+            }),
+            _ => Actuation::Passive,
+        };
+    }
+    let mech = Mechanism::<f64>::new(&model);
+    let mut kin = Kinematics::new(model.bodies.len());
+    let mut errors = vec![];
+    for (dt, steps) in [(1e-4, 10_000), (5e-5, 20_000)] {
+        let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, dt);
+        let mut state = random_state(&model, 21);
+        // Start on the motion, then measure over 1 s (six kinks).
+        sim.step(&mut state);
+        kinematics(&mech, &mut kin, &state.q, &state.v);
+        let (p0, l0) = momentum(&mech, &kin);
+        for _ in 0..steps {
+            sim.step(&mut state);
+        }
+        kinematics(&mech, &mut kin, &state.q, &state.v);
+        let (p1, l1) = momentum(&mech, &kin);
+        let p_err = (p1 - p0).norm() / model.total_mass();
+        let l_err = (l1 - l0).norm() / l0.norm();
+        eprintln!(
+            "dt {dt}: 1 s, 6 half-sine kinks: |ΔP|/m = {p_err:.2e} m/s, |ΔL|/|L| = {l_err:.2e}"
+        );
+        errors.push((p_err, l_err));
+    }
+    // Measured: 7.7e-4 m/s and 1.1e-2 at Δt = 1e-4, 2.1e-4 m/s and 2.2e-3 at Δt = 5e-5. Without the
+    // impulse it was 0.25 m/s and 2.3 (230 %), and did not shrink with Δt.
+    let ((p1, l1), (p2, l2)) = (errors[0], errors[1]);
+    assert!(p1 < 2e-3, "momentum drift {p1:e} m/s over 1 s at dt = 1e-4");
+    assert!(
+        p2 < 0.6 * p1 && l2 < 0.6 * l1,
+        "kink error does not converge with dt: {errors:?}"
+    );
+}

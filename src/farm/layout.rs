@@ -76,6 +76,56 @@ pub struct BodyGpu {
     pub motion: [f32; 4],
 }
 
+impl BodyGpu {
+    /// This body as a WGSL `Body(...)` constructor of literals, for the generated schedule (the
+    /// shader compiler then folds the model's constants, e.g. unit axes, into the arithmetic).
+    pub fn wgsl_literal(&self) -> String {
+        fn f(x: f32) -> String {
+            format!("{x:?}")
+        }
+        fn v3(a: [f32; 3]) -> String {
+            format!("vec3<f32>({}, {}, {})", f(a[0]), f(a[1]), f(a[2]))
+        }
+        fn m3(m: &Mat3Gpu) -> String {
+            let col = |c: &[f32; 4]| v3([c[0], c[1], c[2]]);
+            format!(
+                "mat3x3<f32>({}, {}, {})",
+                col(&m[0]),
+                col(&m[1]),
+                col(&m[2])
+            )
+        }
+        let u4 = |a: [u32; 4]| format!("vec4<u32>({}u, {}u, {}u, {}u)", a[0], a[1], a[2], a[3]);
+        let f4 = |a: [f32; 4]| {
+            format!(
+                "vec4<f32>({}, {}, {}, {})",
+                f(a[0]),
+                f(a[1]),
+                f(a[2]),
+                f(a[3])
+            )
+        };
+        format!(
+            "Body({}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {})",
+            m3(&self.origin_rot),
+            v3(self.origin_pos),
+            f(self.mass),
+            v3(self.axis0),
+            f(self.damping),
+            v3(self.axis1),
+            f(self.kp),
+            v3(self.com),
+            f(self.kd),
+            m3(&self.inertia_o),
+            v3(self.h),
+            f(self.torque_limit),
+            u4(self.ids),
+            u4(self.drive),
+            f4(self.motion),
+        )
+    }
+}
+
 /// Model header.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]

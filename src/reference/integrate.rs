@@ -1,7 +1,7 @@
 //! Stage `integrate`: state, time derivatives and the fixed-step integrators
 //! (semi-implicit Euler and classical RK4).
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3};
 
 use super::Real;
 use super::dynamics::{
@@ -169,7 +169,49 @@ impl<T: Real> Simulator<T> {
             Integrator::Rk4 => self.rk4(state, forces),
         }
         state.t += dt;
+        if self.mech.has_prescribed() {
+            self.prescribe_with_impulse(state);
+        }
+    }
+
+    /// Sets the prescribed joints' q and q̇ at `state.t` and lets the rest of the mechanism react.
+    ///
+    /// The integrator leaves the prescribed velocities off their motion by Δv_p: by O(Δtᵏ) for a
+    /// smooth motion, by the whole jump where the motion has a kink (the half sine). Imposing Δv_p
+    /// is an impulse; the free DOFs respond as M_ff Δv_f = −M_fp Δv_p (Gauss' principle: the least
+    /// change of kinetic energy with the prescribed part fixed), so internal actuation never
+    /// creates momentum.
+    fn prescribe_with_impulse(&mut self, state: &mut State<T>) {
+        let before = state.v.clone();
         set_prescribed(&self.mech, state.t, &mut state.q, &mut state.v, None);
+        let dv: Vec<T> = state.v.iter().zip(&before).map(|(a, b)| *a - *b).collect();
+        if dv.iter().all(|x| *x == T::zero()) {
+            return;
+        }
+        let prescribed: Vec<bool> = (0..self.mech.nv)
+            .map(|i| {
+                self.mech
+                    .bodies
+                    .iter()
+                    .any(|b| b.motion.is_some() && b.v_index == i)
+            })
+            .collect();
+        let free: Vec<usize> = (0..self.mech.nv).filter(|&i| !prescribed[i]).collect();
+        if free.is_empty() {
+            return;
+        }
+        let m = super::dynamics::mass_matrix(&self.mech, &mut self.ws, &state.q);
+        let m_ff = DMatrix::from_fn(free.len(), free.len(), |r, c| m[(free[r], free[c])]);
+        let rhs = DVector::from_fn(free.len(), |r, _| {
+            -(0..self.mech.nv)
+                .filter(|&j| prescribed[j])
+                .fold(T::zero(), |s, j| s + m[(free[r], j)] * dv[j])
+        });
+        if let Some(dv_f) = m_ff.cholesky().map(|c| c.solve(&rhs)) {
+            for (k, &i) in free.iter().enumerate() {
+                state.v[i] += dv_f[k];
+            }
+        }
     }
 
     fn rk4(&mut self, state: &mut State<T>, forces: &mut dyn Forces<T>) {

@@ -83,7 +83,7 @@ impl GpuBatch {
         let (header, bodies) = pack_model(model)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("wingfarm batch"),
-            source: wgpu::ShaderSource::Wgsl(batch_module_source().into()),
+            source: wgpu::ShaderSource::Wgsl(batch_module_source(model)?.into()),
         });
         let header_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("model header"),

@@ -3,6 +3,7 @@
 
 pub mod batch;
 pub mod context;
+pub mod schedule;
 pub mod shaders;
 
 pub use batch::GpuBatch;
