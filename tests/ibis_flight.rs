@@ -1,0 +1,117 @@
+//! The bald ibis with the thesis aerodynamics (Wavre 2018, seed 001) over two wingbeats from
+//! 12.7 m/s level: it stays finite, its mean aerodynamic lift carries about its weight, and its
+//! mean horizontal aerodynamic force is a net thrust — the signs that the level-flight example
+//! (`examples/ibis_level_flight.rs`, `docs/validation.md`) shows over 20 s.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use wingfarm::aero::{AeroForces, AeroSpec, BuiltinPolar, IbisWing, PolarSpec, Side};
+use wingfarm::model::allometry::IbisDimensions;
+use wingfarm::reference::integrate::set_prescribed;
+use wingfarm::reference::{BodyForce, Forces, Integrator, Kinematics, Mechanism, Simulator, State};
+
+/// Both thesis wings on the scene's bodies, allometric lengths, chords scaled to the allometric
+/// wing area, builtin ibis polar (the example builds the same).
+fn thesis_aero(dims: &IbisDimensions) -> AeroSpec {
+    let mut spec = AeroSpec::default();
+    spec.polars.insert(
+        "ibis".into(),
+        PolarSpec::Builtin {
+            name: BuiltinPolar::Ibis,
+        },
+    );
+    for (side, s) in [(Side::Left, "l"), (Side::Right, "r")] {
+        let bodies = [
+            format!("humerus_{s}"),
+            format!("forearm_{s}"),
+            format!("hand_{s}"),
+        ];
+        let mut wing = IbisWing::thesis(side, bodies.each_ref().map(|b| b.as_str()), "ibis");
+        wing.lengths = [dims.humerus, dims.ulna, dims.carpometacarpus + dims.primary];
+        wing.scale_chords_to_area(dims.wing_area, dims.ics);
+        spec.surfaces.extend(wing.surfaces());
+    }
+    spec
+}
+
+/// Aerodynamics that also accumulates the resultant force with the RK4 stage weights.
+struct Recorded {
+    aero: AeroForces<f64>,
+    stage: usize,
+    impulse_rate: Vector3<f64>,
+}
+
+impl Forces<f64> for Recorded {
+    fn apply(
+        &mut self,
+        mech: &Mechanism<f64>,
+        kin: &Kinematics<f64>,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        tau: &mut [f64],
+        fext: &mut [BodyForce<f64>],
+    ) {
+        self.aero.apply(mech, kin, t, q, v, tau, fext);
+        let f: Vector3<f64> = fext.iter().map(|b| b.force).sum();
+        self.impulse_rate += f * ([1.0, 2.0, 2.0, 1.0][self.stage % 4] / 6.0);
+        self.stage += 1;
+    }
+}
+
+#[test]
+fn ibis_with_thesis_aero_carries_its_weight_and_makes_net_thrust() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/birds/bald_ibis.toml");
+    let model = wingfarm::scene::load(&scene).unwrap();
+    let dims = IbisDimensions::from_body_mass(model.total_mass()).unwrap();
+    let mut forces = Recorded {
+        aero: AeroForces::new(&model, &thesis_aero(&dims)).unwrap(),
+        stage: 0,
+        impulse_rate: Vector3::zeros(),
+    };
+    let dt = 1e-4;
+    let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, dt);
+    let mut state = State {
+        t: 0.0,
+        q: model.neutral_q(),
+        v: vec![0.0; model.nv],
+    };
+    state.v[0] = 12.7;
+    set_prescribed(&sim.mech, 0.0, &mut state.q, &mut state.v, None);
+    let per_beat = (1.0 / dims.frequency / dt).round() as usize;
+    // Beat 1 is the start-up; the mean force is taken over beat 2.
+    for _ in 0..per_beat {
+        sim.step_with(&mut state, &mut forces);
+    }
+    forces.impulse_rate = Vector3::zeros();
+    for _ in 0..per_beat {
+        sim.step_with(&mut state, &mut forces);
+        assert!(state.is_finite(), "diverged at t = {}", state.t);
+    }
+    let mean = forces.impulse_rate / per_beat as f64;
+    let weight = model.total_mass() * -model.gravity.z;
+    let (lift_ratio, thrust) = (mean.z / weight, mean.x);
+    let (speed, altitude) = (state.v[0], state.q[1]);
+    // Measured (RK4, Δt = 1e-4 s, beat 2 = 0.268–0.536 s): L_z/W = 0.916, F_x = +0.744 N,
+    // V = 13.01 m/s, z = −0.355 m. The bird starts level with α set by the preset orientation
+    // alone and sinks at first (the sink raises α until the lift catches up: the heave mode of
+    // `tests/glider.rs`), so the lift of beat 2 is a little below the weight; over 10–20 s the
+    // example measures 1.076 W, of which 0.074 W replaces the momentum that the wrist flex'
+    // prescribed velocity jumps take away (docs/validation.md). Asserted: within a factor 1.25.
+    assert!(
+        lift_ratio > 0.8 && lift_ratio < 1.25,
+        "mean vertical aerodynamic force / weight = {lift_ratio}"
+    );
+    // Net thrust: the flapping wings push forward more than they drag (no body drag, as in the
+    // thesis), and the bird speeds up (the example: +0.09 N at 17.5 m/s after 10–20 s).
+    assert!(thrust > 0.2, "mean horizontal aerodynamic force {thrust} N");
+    assert!(
+        speed > 12.7 && speed < 14.0,
+        "speed after two beats {speed} m/s"
+    );
+    assert!(
+        altitude.abs() < 1.0,
+        "altitude after two beats {altitude} m"
+    );
+}
