@@ -275,6 +275,14 @@ fn articulated_body<T: Real>(
                     out[b.v_index + k] = b.subspace(k).dot(&f);
                 }
             }
+        } else if let JointType::Revolute(axis) | JointType::Prismatic(axis) = b.joint {
+            // 1-DOF: q̈ = (u − Uᵀ a') / D, a = a' + S q̈.
+            let s = ws.d_inv[i][(0, 0)] * (ws.u_bias[i][0] - a.dot(&ws.u_cols[i][0]));
+            qdd[b.v_index] = s;
+            match b.joint {
+                JointType::Revolute(_) => a.ang += axis * s,
+                _ => a.lin += axis * s,
+            }
         } else {
             let nv = b.nv;
             // q̈ = D⁻¹ (u − Uᵀ a').
