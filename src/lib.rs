@@ -4,12 +4,14 @@
 //! SI units) → [`reference`] (the f64 definition of the dynamics, also runnable in f32) with the
 //! force models [`aero`] (quasi-steady aerodynamics, feathers) and [`control`] (PD toward the
 //! [`wingbeat`] targets), scored by the [`objective`]; [`farm`] runs many candidates on a GPU;
-//! [`export`] writes CSV and MJCF.
+//! [`flight`] simulates and scores one wingbeat (kinematics → feathers → aero → control →
+//! dynamics → integrate → objective); [`export`] writes CSV and MJCF.
 
 pub mod aero;
 pub mod control;
 pub mod export;
 pub mod farm;
+pub mod flight;
 pub mod model;
 pub mod objective;
 pub mod reference;

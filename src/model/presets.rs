@@ -8,7 +8,14 @@
 
 use std::fmt::Write as _;
 
+use serde::Serialize;
+
 use super::allometry::{self, IbisDimensions};
+use crate::aero::{
+    BuiltinPolar, FeatherGroupSpec, FeatherPreset, IbisWing, PolarSpec, Side, SurfaceSpec,
+};
+use crate::objective::Weights;
+use crate::wingbeat::{Bound, WingbeatConfig};
 
 /// Formats a number for a scene file: 6 significant digits, exponent form for small magnitudes.
 fn num(x: f64) -> String {
@@ -131,6 +138,69 @@ fn ellipsoid_shape(radii: [f64; 3]) -> String {
     format!("{{ type = \"ellipsoid\", radii = {} }}", v3(radii))
 }
 
+/// Every float of a TOML value rounded as [`num`] writes it (6 significant digits).
+fn round_value(v: &mut toml::Value) {
+    match v {
+        toml::Value::Float(x) => *x = num(*x).parse().unwrap_or(*x),
+        toml::Value::Array(a) => a.iter_mut().for_each(round_value),
+        toml::Value::Table(t) => t.iter_mut().for_each(|(_, x)| round_value(x)),
+        _ => {}
+    }
+}
+
+/// `value` as TOML under the dotted key path `at` (e.g. `aero.feathers` for an element of an
+/// array of tables, written `[[aero.feathers]]`), numbers rounded to 6 significant digits.
+fn toml_section<S: Serialize>(at: &[&str], array: bool, value: &S) -> String {
+    let mut v = toml::Value::try_from(value).expect("presets serialize");
+    round_value(&mut v);
+    if array {
+        v = toml::Value::Array(vec![v]);
+    }
+    for key in at.iter().rev() {
+        let mut t = toml::Table::new();
+        t.insert((*key).to_string(), v);
+        v = toml::Value::Table(t);
+    }
+    let text = toml::to_string(&v).expect("presets serialize");
+    // Drop the empty parent headers (`[aero]`) that precede the section.
+    let mut out = String::new();
+    let mut lines = text.lines().peekable();
+    while let Some(line) = lines.next() {
+        let is_header = line.starts_with('[');
+        let next_is_header = lines
+            .peek()
+            .is_none_or(|n| n.starts_with('[') || n.is_empty());
+        if is_header && next_is_header && !array_header_needed(line, at, array) {
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+/// Whether an empty header line is the section's own header (kept) rather than a parent's.
+fn array_header_needed(line: &str, at: &[&str], array: bool) -> bool {
+    let own = at.join(".");
+    if array {
+        line == format!("[[{own}]]")
+    } else {
+        line == format!("[{own}]")
+    }
+}
+
+/// The wingbeat config of a Wu & Popović preset: durations from the paper's birds (see the
+/// scene comment), the wing extended at the lower limits of elbow and wrist bend (0°: straight).
+fn wingbeat_config(duration: [f64; 2]) -> WingbeatConfig {
+    WingbeatConfig {
+        duration_min: duration[0],
+        duration_max: duration[1],
+        elbow_extended: Bound::Lower,
+        wrist_extended: Bound::Lower,
+        ..WingbeatConfig::default()
+    }
+}
+
 // ---- Wu & Popović 2003 birds -------------------------------------------------------------------
 
 /// Dimensions of one Wu & Popović style bird (11 links, 21 DOFs, 15 actuated; PHYSICS.md A1).
@@ -169,6 +239,16 @@ pub struct WuPopovicBird {
     pub tail_width: f64,
     /// Largest PD stiffness k_s (the shoulder dihedral), N·m/rad: the top of the paper's range.
     pub kp_max: f64,
+    /// Flight feathers (counts, sizes, stiffnesses, time constant; sources on the type).
+    pub feathers: FeatherPreset,
+    /// The paper's polar of this bird (Table 2).
+    pub polar: BuiltinPolar,
+    /// Wingbeat duration range [T_min, T_max], s (around Pennycuick's frequency of the bird).
+    pub duration: [f64; 2],
+    /// Pennycuick's wingbeat frequency estimate behind `duration`, Hz (for the comment).
+    pub frequency: f64,
+    /// Objective weights (the paper's Table 2).
+    pub weights: fn() -> Weights,
 }
 
 /// Share of the total mass in each wing (both wings 12 %) and in the tail: assumed, typical of
@@ -213,6 +293,11 @@ Trunk: an ellipsoid 0.36 x 0.16 x 0.16 m.",
     tail_length: 0.30,
     tail_width: 0.25,
     kp_max: 1000.0,
+    feathers: FeatherPreset::EAGLE,
+    polar: BuiltinPolar::Eagle,
+    duration: [0.25, 0.5],
+    frequency: 3.0,
+    weights: Weights::eagle,
 };
 
 /// The raven of the paper: 0.5 kg (Table 2; a real common raven is about 1.2 kg), so the
@@ -240,6 +325,11 @@ Trunk: an ellipsoid 0.19 x 0.08 x 0.08 m.",
     tail_length: 0.17,
     tail_width: 0.12,
     kp_max: 100.0,
+    feathers: FeatherPreset::RAVEN,
+    polar: BuiltinPolar::Raven,
+    duration: [0.15, 0.35],
+    frequency: 4.5,
+    weights: Weights::raven,
 };
 
 /// The sparrow of the paper: 0.025 kg (Table 2), house-sparrow dimensions.
@@ -265,6 +355,11 @@ Trunk: an ellipsoid 70 x 30 x 30 mm.",
     tail_length: 0.06,
     tail_width: 0.05,
     kp_max: 0.5,
+    feathers: FeatherPreset::SPARROW,
+    polar: BuiltinPolar::Sparrow,
+    duration: [0.05, 0.12],
+    frequency: 15.0,
+    weights: Weights::sparrow,
 };
 
 /// The three Wu & Popović birds.
@@ -496,7 +591,117 @@ feathers that this DOF drives is set kinematically by the feather stage (PHYSICS
             joints: vec![rev("tail_spread", [0.0, 0.0, 1.0], [0.0, 60.0], 8, "")],
         },
     );
+    write_wu_popovic_flight_sections(&mut out, b);
     out
+}
+
+/// The feather groups of a Wu & Popović preset: left wing from [`FeatherPreset::left_wing`]
+/// (primaries on the hand, secondaries on the two forearm links), the right wing its mirror
+/// image, the rectrices on the tail base `tail1` (so that they pitch and roll with tail bend and
+/// twist; the tail-spread DOF fans them).
+pub fn wu_popovic_feathers(b: &WuPopovicBird) -> Vec<FeatherGroupSpec> {
+    let polar = b.name;
+    let half_ulna = b.ulna / 2.0;
+    let mut groups = b.feathers.left_wing(
+        ("hand_l", b.hand),
+        [("forearm1_l", half_ulna), ("forearm2_l", half_ulna)],
+        ("wrist_l_bend", 150.0, 0.0),
+        ("elbow_l_bend", 140.0, 0.0),
+        polar,
+    );
+    let right: Vec<FeatherGroupSpec> = groups
+        .iter()
+        .map(|g| {
+            let mut m = g.mirrored(&g.body.replace("_l", "_r"));
+            for d in &mut m.spread {
+                d.joint = d.joint.replace("_l_", "_r_");
+            }
+            m
+        })
+        .collect();
+    groups.extend(right);
+    groups.push(b.feathers.tail(
+        "tail1",
+        b.tail_width / 2.0,
+        ("tail_spread", 0.0, 60.0),
+        polar,
+    ));
+    groups
+}
+
+fn write_wu_popovic_flight_sections(out: &mut String, b: &WuPopovicBird) {
+    let f = &b.feathers;
+    out.push('\n');
+    write_comment(
+        out,
+        &format!(
+            "---- Flight sections ----------------------------------------------------------------
+
+Aerodynamics (Wu & Popovic 2003 sec. 4.4; PHYSICS.md A5): the quasi-steady lift and drag of every
+feather vane segment with the paper's polar of this bird (Table 2: builtin `{polar}`).
+Feathers (PHYSICS.md A2; wingfarm::aero::FeatherPreset::{upper}, whose doc gives the sources):
+{np} primaries per hand ({pl0}-{pl1} m long), {ns} secondaries per forearm (split over its two
+links, {sl} m), {nr} rectrices ({tl} m) on the tail base; stiffness sized for about 0.1 rad of
+root bend under a cruise load; first-order time constant {tc} s (about 1/20 of a wingbeat).
+Spread: the wrist bend folds the primaries (150 deg folded, 0 spread), elbow and wrist bend the
+secondaries (140 / 150 deg folded), tail spread fans the rectrices (0 folded, 60 deg spread).
+The right wing's groups are the exact mirror images of the left's.",
+            polar = b.name,
+            upper = b.name.to_uppercase(),
+            np = f.primaries,
+            pl0 = num(f.primary_length[0]),
+            pl1 = num(f.primary_length[1]),
+            ns = f.secondaries,
+            sl = num(f.secondary_length),
+            nr = f.rectrices,
+            tl = num(f.tail_length),
+            tc = num(f.time_constant),
+        ),
+    );
+    out.push('\n');
+    let polar = PolarSpec::Builtin { name: b.polar };
+    out.push_str(&toml_section(&["aero", "polars", b.name], false, &polar));
+    for g in wu_popovic_feathers(b) {
+        out.push('\n');
+        let side = if g.body.ends_with("_r") {
+            "right"
+        } else if g.body.ends_with("_l") {
+            "left"
+        } else {
+            "tail"
+        };
+        let kind = match g.kind {
+            crate::aero::FeatherKind::Primary => "primaries",
+            crate::aero::FeatherKind::Secondary => "secondaries",
+            crate::aero::FeatherKind::Tail => "rectrices",
+        };
+        let _ = writeln!(out, "# {} {kind} on {} ({side}).", g.count, g.body);
+        out.push_str(&toml_section(&["aero", "feathers"], true, &g));
+    }
+    out.push('\n');
+    write_comment(
+        out,
+        &format!(
+            "Wingbeat (Wu & Popovic sec. 4; PHYSICS.md A3): duration T = {t0}-{t1} s over u_T in [0, 1],
+around Pennycuick's wingbeat frequency estimate for this bird (about {f} Hz, T = {tf} s).
+Spread 1 = wing straight: elbow and wrist bend at their lower limits (0 deg).",
+            t0 = num(b.duration[0]),
+            t1 = num(b.duration[1]),
+            f = num(b.frequency),
+            tf = num((1.0 / b.frequency * 1000.0).round() / 1000.0),
+        ),
+    );
+    out.push_str(&toml_section(
+        &["wingbeat"],
+        false,
+        &wingbeat_config(b.duration),
+    ));
+    out.push('\n');
+    write_comment(
+        out,
+        "Objective weights w_p, w_v, w_q, w_omega, w_u, w_b and g_omega, g_u: the paper's Table 2.",
+    );
+    out.push_str(&toml_section(&["weights"], false, &(b.weights)()));
 }
 
 // ---- Northern bald ibis (Wavre 2018) -------------------------------------------------------------
@@ -771,5 +976,58 @@ shoulders."
             },
         );
     }
+    out.push('\n');
+    write_comment(
+        &mut out,
+        &format!(
+            "---- Flight sections ----------------------------------------------------------------
+
+Aerodynamics (thesis ch. 3): per wing three rigid trapezoidal plates (humerus, ulna, hand +
+primary), chords perpendicular to the bone line, bone at the quarter chord, sliced every 2.5 cm,
+strip-theory angle of attack (chord mode), force at the quarter-chord line. Plate lengths are
+the allometric HumL = {hum}, UlnL = {uln}, CMCL + FprimL = {hand} m, chords c1..c4 as above.
+Polar: the thesis' symmetric streamlined profile stalling at about 12.25 deg, tabulated, held
+constant outside the table (builtin `ibis`).",
+            hum = num(d.humerus),
+            uln = num(d.ulna),
+            hand = num(hand_len),
+        ),
+    );
+    out.push('\n');
+    let polar = PolarSpec::Builtin {
+        name: BuiltinPolar::Ibis,
+    };
+    out.push_str(&toml_section(&["aero", "polars", "ibis"], false, &polar));
+    for (side, s) in [(Side::Left, "l"), (Side::Right, "r")] {
+        let mut wing = IbisWing::thesis(
+            side,
+            [
+                &format!("humerus_{s}"),
+                &format!("forearm_{s}"),
+                &format!("hand_{s}"),
+            ],
+            "ibis",
+        );
+        wing.lengths = [d.humerus, d.ulna, hand_len];
+        wing.chords = chords;
+        let surfaces: Vec<SurfaceSpec> = wing.surfaces();
+        for (k, surface) in surfaces.iter().enumerate() {
+            out.push('\n');
+            let _ = writeln!(
+                out,
+                "# {} wing, {} plate.",
+                if s == "l" { "Left" } else { "Right" },
+                ["humerus", "ulna", "hand"][k]
+            );
+            out.push_str(&toml_section(&["aero", "surfaces"], true, surface));
+        }
+    }
+    out.push('\n');
+    write_comment(
+        &mut out,
+        "No [wingbeat]: the kinematics are prescribed. Objective weights (for `wingfarm evaluate`): the
+thesis gives none; these are Wu & Popovic's eagle/raven weights (their Table 2).",
+    );
+    out.push_str(&toml_section(&["weights"], false, &Weights::eagle()));
     Some(out)
 }

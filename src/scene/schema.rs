@@ -43,6 +43,13 @@ pub struct SceneFile {
     /// The links (`[[link]]` tables), any order; exactly one has no parent.
     #[serde(default)]
     pub link: Vec<LinkSpec>,
+    /// `[aero]`: polars, rigid surfaces, feathers and (optionally) wind; absent: no aerodynamics.
+    pub aero: Option<crate::aero::AeroSpec>,
+    /// `[wingbeat]`: per-bird mapping of the normalised wingbeat parameters (durations,
+    /// downstroke fractions, wing linkage); absent: the flyer has no wingbeat controller.
+    pub wingbeat: Option<crate::wingbeat::WingbeatConfig>,
+    /// `[weights]`: objective weights; absent: [`crate::objective::Weights::default`].
+    pub weights: Option<crate::objective::Weights>,
 }
 
 /// One `[[link]]` table: a rigid body and the joint (or joint sequence) to its parent.
