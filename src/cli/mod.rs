@@ -6,8 +6,10 @@
 
 mod adapters;
 mod check;
+mod evaluate;
 mod export;
 mod output;
+mod params;
 mod simulate;
 mod state_file;
 #[cfg(test)]
@@ -32,8 +34,12 @@ struct Cli {
 enum Command {
     /// Validate a scene file and summarize the compiled flyer (DOFs, mass, inertia, wingspan, joints).
     Check(check::Args),
-    /// Simulate a scene with the f64 reference under zero joint torques and write the trajectory as CSV.
+    /// Simulate a bird or flight scene with the f64 reference (aerodynamics, prescribed motion, optional wingbeat control) and write the trajectory as CSV.
     Simulate(simulate::Args),
+    /// Simulate the first wingbeat of a flight scene and print its objective E and six terms.
+    Evaluate(evaluate::Args),
+    /// Print a wingbeat parameter file for a flight scene (`--default`: a starting point).
+    Params(params::Args),
     /// Export a scene to another simulator's format.
     #[command(subcommand)]
     Export(export::Format),
@@ -101,6 +107,17 @@ pub fn emit(text: &str) -> Result<(), CliError> {
     }
 }
 
+/// Loads a bird file with its flight sections; any scene error is an input error (exit 2).
+pub fn load_flyer(path: &Path) -> Result<wingfarm::scene::Flyer, CliError> {
+    if let Err(e) = std::fs::metadata(path) {
+        return Err(CliError::Other(anyhow::anyhow!(
+            "cannot read scene {}: {e}",
+            path.display()
+        )));
+    }
+    wingfarm::scene::load_flyer(path).map_err(CliError::from)
+}
+
 /// Loads and compiles a scene; any scene error is an input error (exit 2).
 pub fn load_scene(path: &Path) -> Result<Model, CliError> {
     if let Err(e) = std::fs::metadata(path) {
@@ -118,6 +135,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(a) => check::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Evaluate(a) => evaluate::run(&a),
+        Command::Params(a) => params::run(&a),
         Command::Export(f) => export::run(&f),
         Command::Adapters(a) => adapters::run(&a),
     };
