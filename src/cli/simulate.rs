@@ -189,7 +189,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
 
     let mut file = AtomicFile::create(&args.out)?;
-    let mut csv = TrajectoryWriter::new(&model, file.writer())
+    let mut csv = TrajectoryWriter::new(model, file.writer())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     csv.write_state(state.t, &state.q, &state.v)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
