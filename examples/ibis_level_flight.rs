@@ -103,64 +103,9 @@ impl Forces<f64> for Recorded {
     }
 }
 
-/// How a jump of a prescribed velocity (the wrist flex' half sine, twice a beat) is treated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-enum Jumps {
-    /// As the reference does it: the prescribed q̇ is overwritten after the step, the free
-    /// coordinates (the body) keep their velocity. This injects momentum (the hands' velocity
-    /// change has no reaction on the body): measured ≈ −1.06 N vertical, +0.046 N forward on
-    /// average, about 9 % of the weight.
-    Reference,
-    /// Momentum-consistent: the jump Δv_p is an impulse through the prescribed joints only, so the
-    /// free rows of M Δv = J give M_ff Δv_f = −M_fp Δv_p (the generalized momentum of the free
-    /// coordinates is unchanged), applied after each step in which a jump occurs.
-    Impulsive,
-}
-
-/// Jump of each prescribed velocity over [t, t + Δt]: q̇(t + Δt) − q̇(t) − ∫q̈ (Simpson, as RK4
-/// integrates it); zero up to O(Δt⁴) where the motion is smooth, the jump where q̇ is
-/// discontinuous. (v index, Δq̇).
-fn prescribed_jumps(model: &Model, t: f64, dt: f64) -> Vec<(usize, f64)> {
-    model
-        .bodies
-        .iter()
-        .filter_map(|b| match &b.joint.actuation {
-            Actuation::Prescribed(m) => {
-                let (_, v0, a0) = m.eval(t);
-                let (_, _, am) = m.eval(t + 0.5 * dt);
-                let (_, v1, a1) = m.eval(t + dt);
-                let jump = v1 - v0 - dt / 6.0 * (a0 + 4.0 * am + a1);
-                (jump.abs() > 1e-6).then_some((b.joint.v_index, jump))
-            }
-            _ => None,
-        })
-        .collect()
-}
-
-/// M_ff Δv_f = −M_fp Δv_p at the state's q.
-fn apply_impulsive_jumps(
-    model: &Model,
-    free: &[usize],
-    jumps: &[(usize, f64)],
-    state: &mut State<f64>,
-) {
-    let m = wingfarm::reference::crba(model, &state.q);
-    let n = free.len();
-    let mff = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(free[i], free[j])]);
-    let rhs = nalgebra::DVector::from_fn(n, |i, _| {
-        -jumps.iter().map(|&(p, d)| m[(free[i], p)] * d).sum::<f64>()
-    });
-    let dv = mff.cholesky().expect("M_ff positive definite").solve(&rhs);
-    for (i, &f) in free.iter().enumerate() {
-        state.v[f] += dv[i];
-    }
-}
-
 /// Results of one flight (last half of the run).
 #[derive(Clone, Debug, Serialize)]
 struct Flight {
-    jumps: Jumps,
     shoulder_orientation_deg: f64,
     seconds: f64,
     dt: f64,
@@ -180,21 +125,15 @@ struct Flight {
     /// Mean horizontal aerodynamic force, N (> 0: net thrust).
     mean_thrust_minus_drag: f64,
     /// Momentum balance over the averaging window, N: mean (aero + gravity) − ΔP/Δt, x and z.
-    /// Zero for momentum-conserving dynamics; with `reference` jumps it is the injected force.
+    /// Zero for momentum-conserving dynamics (the reference keeps momentum at the wrist flex'
+    /// kinks since its prescribed velocity changes act as impulses): a check, not a correction.
     momentum_residual: [f64; 2],
     /// Forward speed and altitude at the end, m/s and m.
     final_speed: f64,
     final_altitude: f64,
 }
 
-fn fly(
-    base: &Model,
-    dims: &IbisDimensions,
-    jumps: Jumps,
-    orientation_deg: f64,
-    seconds: f64,
-    dt: f64,
-) -> Flight {
+fn fly(base: &Model, dims: &IbisDimensions, orientation_deg: f64, seconds: f64, dt: f64) -> Flight {
     let mut model = base.clone();
     set_orientation(&mut model, orientation_deg);
     let mut forces = Recorded {
@@ -202,14 +141,10 @@ fn fly(
         stage: 0,
         step_force: Vector3::zeros(),
     };
+    // `step_with` sets the prescribed joints after each step and applies the change of their
+    // velocities as an impulse on the free DOFs (M_ff Δv_f = −M_fp Δv_p), so the half-sine kinks
+    // of the wrist flex keep the momentum.
     let mut sim = Simulator::<f64>::new(&model, Integrator::Rk4, dt);
-    // Free velocity coordinates: those of joints that are not prescribed (the planar root).
-    let free: Vec<usize> = model
-        .bodies
-        .iter()
-        .filter(|b| !matches!(b.joint.actuation, Actuation::Prescribed(_)))
-        .flat_map(|b| b.joint.v_index..b.joint.v_index + b.joint.kind.nv())
-        .collect();
     let mut state = State {
         t: 0.0,
         q: model.neutral_q(),
@@ -237,11 +172,7 @@ fn fly(
     let (mut p0, mut p1) = (Vector3::zeros(), Vector3::zeros());
     for k in 0..steps {
         let t_prev = state.t;
-        let jump = prescribed_jumps(&model, state.t, dt);
         sim.step_with(&mut state, &mut forces);
-        if jumps == Jumps::Impulsive && !jump.is_empty() {
-            apply_impulsive_jumps(&model, &free, &jump, &mut state);
-        }
         assert!(state.is_finite(), "diverged at t = {}", state.t);
         if t_prev >= t0 - 1e-12 && state.t <= t1 + 1e-9 {
             force_sum += forces.step_force;
@@ -288,7 +219,6 @@ fn fly(
     let mean_force = force_sum / force_n as f64;
     let residual = mean_force + model.gravity * model.total_mass() - (p1 - p0) / (t1 - t0);
     Flight {
-        jumps,
         shoulder_orientation_deg: orientation_deg,
         seconds,
         dt,
@@ -343,12 +273,12 @@ struct Report {
     polar: &'static str,
     integrator: &'static str,
     thesis: Thesis,
-    /// At the preset's −2.378°: [reference jumps, impulsive jumps].
-    preset: Vec<Flight>,
-    /// Orientation sweeps, same order.
-    sweep: Vec<Vec<Flight>>,
-    /// Level-flight orientation of each sweep.
-    level_shoulder_orientation_deg: Vec<Option<f64>>,
+    /// At the preset's −2.378°.
+    preset: Flight,
+    /// Orientation sweep, −4° … 0° (empty with `--no-sweep`).
+    sweep: Vec<Flight>,
+    /// Where the sweep's drift crosses zero first.
+    level_shoulder_orientation_deg: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -389,24 +319,17 @@ fn main() {
     let model = wingfarm::scene::load(&scene).expect("bald_ibis.toml loads");
     let dims = IbisDimensions::from_body_mass(model.total_mass()).expect("ibis dimensions");
 
-    let modes = [Jumps::Reference, Jumps::Impulsive];
-    let preset: Vec<Flight> = modes
+    // The preset and the sweep points are independent flights: run them all at once.
+    let mut orientations = vec![THESIS_ORIENTATION_DEG];
+    if sweep_on {
+        orientations.extend((0..=8).map(|k| -4.0 + 0.5 * k as f64));
+    }
+    let mut flights: Vec<Flight> = orientations
         .par_iter()
-        .map(|&j| fly(&model, &dims, j, THESIS_ORIENTATION_DEG, seconds, dt))
+        .map(|&o| fly(&model, &dims, o, seconds, dt))
         .collect();
-    let sweep: Vec<Vec<Flight>> = modes
-        .iter()
-        .map(|&j| {
-            if sweep_on {
-                (0..=8)
-                    .into_par_iter()
-                    .map(|k| fly(&model, &dims, j, -4.0 + 0.5 * k as f64, seconds, dt))
-                    .collect()
-            } else {
-                Vec::new()
-            }
-        })
-        .collect();
+    let sweep = flights.split_off(1);
+    let preset = flights.pop().expect("the preset flight");
     let report = Report {
         scene: "scenes/birds/bald_ibis.toml".into(),
         polar: "builtin ibis (tabulated, linear interpolation)",
@@ -417,7 +340,7 @@ fn main() {
             speed_oscillation: 0.25,
             level_shoulder_orientation_deg: THESIS_ORIENTATION_DEG,
         },
-        level_shoulder_orientation_deg: sweep.iter().map(|s| level_orientation(s)).collect(),
+        level_shoulder_orientation_deg: level_orientation(&sweep),
         preset,
         sweep,
     };
@@ -425,7 +348,7 @@ fn main() {
         println!("{}", serde_json::to_string_pretty(&report).unwrap());
         return;
     }
-    let p = &report.preset[0];
+    let p = &report.preset;
     println!(
         "bald ibis, open loop, RK4 dt = {} s, {} s from {START_SPEED} m/s level; wingbeat {:.4} Hz",
         p.dt, p.seconds, p.wingbeat_hz
@@ -460,31 +383,18 @@ fn main() {
             f.momentum_residual[1]
         )
     };
-    for (k, (mode, label)) in [
-        (
-            Jumps::Reference,
-            "reference: prescribed-velocity jumps without reaction (as shipped)",
-        ),
-        (
-            Jumps::Impulsive,
-            "momentum-consistent prescribed-velocity jumps",
-        ),
-    ]
-    .iter()
-    .enumerate()
-    {
-        println!("\n== {label} ({mode:?})");
+    println!("\n== at the preset's shoulder orientation");
+    header();
+    line(&report.preset);
+    if !report.sweep.is_empty() {
+        println!("\n== sweep of the shoulder orientation");
         header();
-        line(&report.preset[k]);
-        if !report.sweep[k].is_empty() {
-            println!("sweep of the shoulder orientation:");
-            report.sweep[k].iter().for_each(line);
-            match report.level_shoulder_orientation_deg[k] {
-                Some(o) => println!(
-                    "level flight at a shoulder orientation of {o:.3}° (thesis {THESIS_ORIENTATION_DEG}°)"
-                ),
-                None => println!("no level flight within −4° … 0°"),
-            }
+        report.sweep.iter().for_each(line);
+        match report.level_shoulder_orientation_deg {
+            Some(o) => println!(
+                "level flight at a shoulder orientation of {o:.3}° (thesis {THESIS_ORIENTATION_DEG}°)"
+            ),
+            None => println!("no level flight within −4° … 0°"),
         }
     }
     println!(

@@ -93,18 +93,21 @@ fn ibis_with_thesis_aero_carries_its_weight_and_makes_net_thrust() {
     let weight = model.total_mass() * -model.gravity.z;
     let (lift_ratio, thrust) = (mean.z / weight, mean.x);
     let (speed, altitude) = (state.v[0], state.q[1]);
-    // Measured (RK4, Δt = 1e-4 s, beat 2 = 0.268–0.536 s): L_z/W = 0.916, F_x = +0.744 N,
-    // V = 13.01 m/s, z = −0.355 m. The bird starts level with α set by the preset orientation
-    // alone and sinks at first (the sink raises α until the lift catches up: the heave mode of
-    // `tests/glider.rs`), so the lift of beat 2 is a little below the weight; over 10–20 s the
-    // example measures 1.076 W, of which 0.074 W replaces the momentum that the wrist flex'
-    // prescribed velocity jumps take away (docs/validation.md). Asserted: within a factor 1.25.
+    // Measured (RK4, Δt = 1e-4 s, beat 2 = 0.268–0.536 s, the reference applying the prescribed
+    // velocity changes as impulses on the body): L_z/W = 0.865, F_x = +0.681 N, V = 12.97 m/s,
+    // z = −0.293 m. (Before the reference kept momentum at the wrist flex' half-sine kinks:
+    // 0.916, +0.744 N, 13.01 m/s, −0.355 m; the kinks took upward momentum away, the bird sank
+    // faster and met the air at a larger α.) The bird starts level with α set by the preset
+    // orientation alone and sinks at first (the sink raises α until the lift catches up: the
+    // heave mode of `tests/glider.rs`), so the lift of beat 2 is below the weight; over 10–20 s
+    // the example measures 1.003 W, its momentum balance closing to 3e-4 N (docs/validation.md).
+    // Asserted: within a factor 1.25.
     assert!(
         lift_ratio > 0.8 && lift_ratio < 1.25,
         "mean vertical aerodynamic force / weight = {lift_ratio}"
     );
     // Net thrust: the flapping wings push forward more than they drag (no body drag, as in the
-    // thesis), and the bird speeds up (the example: +0.09 N at 17.5 m/s after 10–20 s).
+    // thesis), and the bird speeds up (the example: +0.136 N at a mean 17.0 m/s over 10–20 s).
     assert!(thrust > 0.2, "mean horizontal aerodynamic force {thrust} N");
     assert!(
         speed > 12.7 && speed < 14.0,
