@@ -25,12 +25,16 @@ fn farm(c: &mut Criterion) {
     let mut group = c.benchmark_group(format!("farm/eagle/{}", ctx.adapter.name));
     group.sample_size(10);
     for n in [64usize, 1024, 4096, 16384] {
-        let states: Vec<State<f32>> = (0..n).map(|i| random_state(&model, i as u64).cast()).collect();
+        let states: Vec<State<f32>> = (0..n)
+            .map(|i| random_state(&model, i as u64).cast())
+            .collect();
         group.throughput(Throughput::Elements(n as u64 * STEPS as u64));
         group.bench_function(format!("euler_{STEPS}_steps/population_{n}"), |b| {
             b.iter(|| {
                 batch.upload(&states, None);
-                batch.run(n, STEPS, 1e-3, 0.0, Integrator::Euler, STEPS).expect("run");
+                batch
+                    .run(n, STEPS, 1e-3, 0.0, Integrator::Euler, STEPS)
+                    .expect("run");
             })
         });
     }

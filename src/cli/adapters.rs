@@ -1,7 +1,5 @@
 //! `wingfarm adapters [--json] [--all]`: the GPU adapters wgpu finds.
 
-use serde::Serialize;
-
 use super::{CliError, emit};
 
 /// Arguments of `adapters`.
@@ -15,45 +13,9 @@ pub struct Args {
     pub all: bool,
 }
 
-/// One adapter.
-#[derive(Serialize, Debug)]
-pub struct AdapterSummary {
-    pub name: String,
-    /// Vulkan, Metal, Dx12, Gl, …
-    pub backend: String,
-    /// DiscreteGpu, IntegratedGpu, VirtualGpu, Cpu (a software rasterizer such as llvmpipe), Other.
-    pub device_type: String,
-    pub driver: String,
-    pub driver_info: String,
-    /// PCI vendor and device ids.
-    pub vendor: u32,
-    pub device: u32,
-}
-
-/// The adapters of the primary backends (Vulkan, Metal, DX12, WebGPU), or of every backend when
-/// `all`; `WGPU_BACKEND` narrows the set further.
-pub fn list(all: bool) -> Vec<AdapterSummary> {
-    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-    if !all {
-        desc.backends &= wgpu::Backends::PRIMARY;
-    }
-    let backends = desc.backends;
-    let instance = wgpu::Instance::new(desc);
-    pollster::block_on(instance.enumerate_adapters(backends))
-        .into_iter()
-        .map(|a| {
-            let i = a.get_info();
-            AdapterSummary {
-                name: i.name,
-                backend: format!("{:?}", i.backend),
-                device_type: format!("{:?}", i.device_type),
-                driver: i.driver,
-                driver_info: i.driver_info,
-                vendor: i.vendor,
-                device: i.device,
-            }
-        })
-        .collect()
+/// The adapters of the primary backends, or of every backend when `all`.
+pub fn list(all: bool) -> Vec<wingfarm::farm::gpu::AdapterSummary> {
+    wingfarm::farm::gpu::list_adapters(all)
 }
 
 /// Runs `adapters`.
@@ -76,11 +38,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             }
         );
     } else {
-        for (k, a) in adapters.iter().enumerate() {
+        for a in &adapters {
             let _ = writeln!(
                 o,
-                "{k}: {} — backend {}, type {}, driver {} {}",
-                a.name, a.backend, a.device_type, a.driver, a.driver_info
+                "{}: {} — backend {}, type {}, driver {} {}",
+                a.index, a.name, a.backend, a.device_type, a.driver, a.driver_info
             );
         }
     }

@@ -2,14 +2,20 @@
 
 use wgpu::{Adapter, AdapterInfo, Backends, DeviceType};
 
-/// What `wingfarm adapters` shows of an adapter.
+/// What `wingfarm adapters` shows of an adapter; `index` is what `--adapter INDEX` selects.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct AdapterSummary {
     pub index: usize,
     pub name: String,
+    /// Vulkan, Metal, Dx12, Gl, …
     pub backend: String,
+    /// DiscreteGpu, IntegratedGpu, VirtualGpu, Cpu (a software rasterizer such as llvmpipe), Other.
     pub device_type: String,
     pub driver: String,
+    pub driver_info: String,
+    /// PCI vendor and device ids.
+    pub vendor: u32,
+    pub device: u32,
 }
 
 /// Why no device could be had.
@@ -37,13 +43,15 @@ pub enum GpuError {
     Readback(String),
 }
 
-fn instance() -> wgpu::Instance {
-    // WGPU_BACKEND and the other wgpu variables of the environment still apply.
-    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
-}
-
-fn adapters() -> Vec<Adapter> {
-    pollster::block_on(instance().enumerate_adapters(Backends::all()))
+/// The adapters of the primary backends (Vulkan, Metal, DX12, WebGPU), or of every backend when
+/// `all` (OpenGL too, which the farm does not use); `WGPU_BACKEND` narrows the set further.
+fn adapters(all: bool) -> Vec<Adapter> {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    if !all {
+        desc.backends &= Backends::PRIMARY;
+    }
+    let backends = desc.backends;
+    pollster::block_on(wgpu::Instance::new(desc).enumerate_adapters(backends))
 }
 
 fn summary(index: usize, info: &AdapterInfo) -> AdapterSummary {
@@ -52,15 +60,16 @@ fn summary(index: usize, info: &AdapterInfo) -> AdapterSummary {
         name: info.name.clone(),
         backend: format!("{:?}", info.backend),
         device_type: format!("{:?}", info.device_type),
-        driver: format!("{} {}", info.driver, info.driver_info)
-            .trim()
-            .to_string(),
+        driver: info.driver.clone(),
+        driver_info: info.driver_info.clone(),
+        vendor: info.vendor,
+        device: info.device,
     }
 }
 
-/// Every adapter wgpu finds, in its enumeration order.
-pub fn list_adapters() -> Vec<AdapterSummary> {
-    adapters()
+/// Every adapter wgpu finds (see [`adapters`]), in its enumeration order.
+pub fn list_adapters(all: bool) -> Vec<AdapterSummary> {
+    adapters(all)
         .iter()
         .enumerate()
         .map(|(i, a)| summary(i, &a.get_info()))
@@ -86,10 +95,10 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
-    /// Opens the adapter chosen by `selector` — its index in [`list_adapters`] or a
+    /// Opens the adapter chosen by `selector` — its index in `list_adapters(false)` or a
     /// case-insensitive part of its name — or, without one, the most capable adapter.
     pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {
-        let all = adapters();
+        let all = adapters(false);
         if all.is_empty() {
             return Err(GpuError::NoAdapter);
         }
