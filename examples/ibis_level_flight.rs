@@ -6,8 +6,8 @@
 //! ```
 //!
 //! Loads `scenes/birds/bald_ibis.toml` (16 DOFs, every wing DOF prescribed with the thesis'
-//! sinusoids at 3.73 Hz; the body translates along x and z only), builds the thesis aerodynamics
-//! in code — per wing three trapezoidal plates from [`IbisWing::thesis`] with the allometric
+//! sinusoids at 3.73 Hz; the body translates along x and z only) with its `[aero]` section, the
+//! thesis aerodynamics — per wing three trapezoidal plates from `IbisWing::thesis` with the allometric
 //! lengths of [`IbisDimensions`] (humerus, ulna, carpometacarpus + longest primary) and chords
 //! rescaled to the allometric wing area, sliced every 2.5 cm, builtin `ibis` polar (tabulated,
 //! linear interpolation, symmetric profile stalling at 12.25°; its numbers are constructed, the
@@ -28,7 +28,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
-use wingfarm::aero::{AeroForces, AeroSpec, BuiltinPolar, IbisWing, PolarSpec, Side};
+use wingfarm::aero::{AeroForces, AeroSpec};
 use wingfarm::model::allometry::IbisDimensions;
 use wingfarm::model::{Actuation, Model, Motion};
 use wingfarm::reference::integrate::set_prescribed;
@@ -38,29 +38,6 @@ use wingfarm::reference::{BodyForce, Forces, Integrator, Kinematics, Mechanism, 
 const THESIS_ORIENTATION_DEG: f64 = -2.378;
 /// Initial (and the thesis' mean) forward speed, m/s.
 const START_SPEED: f64 = 12.7;
-
-/// The thesis' aerodynamics for the scene's bodies: both wings, builtin ibis polar.
-fn thesis_aero(dims: &IbisDimensions) -> AeroSpec {
-    let mut spec = AeroSpec::default();
-    spec.polars.insert(
-        "ibis".into(),
-        PolarSpec::Builtin {
-            name: BuiltinPolar::Ibis,
-        },
-    );
-    for (side, s) in [(Side::Left, "l"), (Side::Right, "r")] {
-        let bodies = [
-            format!("humerus_{s}"),
-            format!("forearm_{s}"),
-            format!("hand_{s}"),
-        ];
-        let mut wing = IbisWing::thesis(side, bodies.each_ref().map(|b| b.as_str()), "ibis");
-        wing.lengths = [dims.humerus, dims.ulna, dims.carpometacarpus + dims.primary];
-        wing.scale_chords_to_area(dims.wing_area, dims.ics);
-        spec.surfaces.extend(wing.surfaces());
-    }
-    spec
-}
 
 /// Replaces both shoulder-orientation constants (degrees).
 fn set_orientation(model: &mut Model, deg: f64) {
@@ -133,11 +110,18 @@ struct Flight {
     final_altitude: f64,
 }
 
-fn fly(base: &Model, dims: &IbisDimensions, orientation_deg: f64, seconds: f64, dt: f64) -> Flight {
+fn fly(
+    base: &Model,
+    aero: &AeroSpec,
+    dims: &IbisDimensions,
+    orientation_deg: f64,
+    seconds: f64,
+    dt: f64,
+) -> Flight {
     let mut model = base.clone();
     set_orientation(&mut model, orientation_deg);
     let mut forces = Recorded {
-        aero: AeroForces::new(&model, &thesis_aero(dims)).expect("thesis aero compiles"),
+        aero: AeroForces::new(&model, aero).expect("the [aero] section compiles"),
         stage: 0,
         step_force: Vector3::zeros(),
     };
@@ -316,7 +300,11 @@ fn main() {
         }
     }
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/birds/bald_ibis.toml");
-    let model = wingfarm::scene::load(&scene).expect("bald_ibis.toml loads");
+    let flyer = wingfarm::scene::load_flyer(&scene).expect("bald_ibis.toml loads");
+    let (model, aero) = (
+        flyer.model,
+        flyer.aero.expect("bald_ibis.toml has an [aero] section"),
+    );
     let dims = IbisDimensions::from_body_mass(model.total_mass()).expect("ibis dimensions");
 
     // The preset and the sweep points are independent flights: run them all at once.
@@ -326,7 +314,7 @@ fn main() {
     }
     let mut flights: Vec<Flight> = orientations
         .par_iter()
-        .map(|&o| fly(&model, &dims, o, seconds, dt))
+        .map(|&o| fly(&model, &aero, &dims, o, seconds, dt))
         .collect();
     let sweep = flights.split_off(1);
     let preset = flights.pop().expect("the preset flight");

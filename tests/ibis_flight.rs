@@ -1,4 +1,4 @@
-//! The bald ibis with the thesis aerodynamics (Wavre 2018, seed 001) over two wingbeats from
+//! The bald ibis as shipped (`scenes/birds/bald_ibis.toml`, with the thesis aerodynamics) (Wavre 2018, seed 001) over two wingbeats from
 //! 12.7 m/s level: it stays finite, its mean aerodynamic lift carries about its weight, and its
 //! mean horizontal aerodynamic force is a net thrust — the signs that the level-flight example
 //! (`examples/ibis_level_flight.rs`, `docs/validation.md`) shows over 20 s.
@@ -6,34 +6,10 @@
 use std::path::Path;
 
 use nalgebra::Vector3;
-use wingfarm::aero::{AeroForces, AeroSpec, BuiltinPolar, IbisWing, PolarSpec, Side};
+use wingfarm::aero::AeroForces;
 use wingfarm::model::allometry::IbisDimensions;
 use wingfarm::reference::integrate::set_prescribed;
 use wingfarm::reference::{BodyForce, Forces, Integrator, Kinematics, Mechanism, Simulator, State};
-
-/// Both thesis wings on the scene's bodies, allometric lengths, chords scaled to the allometric
-/// wing area, builtin ibis polar (the example builds the same).
-fn thesis_aero(dims: &IbisDimensions) -> AeroSpec {
-    let mut spec = AeroSpec::default();
-    spec.polars.insert(
-        "ibis".into(),
-        PolarSpec::Builtin {
-            name: BuiltinPolar::Ibis,
-        },
-    );
-    for (side, s) in [(Side::Left, "l"), (Side::Right, "r")] {
-        let bodies = [
-            format!("humerus_{s}"),
-            format!("forearm_{s}"),
-            format!("hand_{s}"),
-        ];
-        let mut wing = IbisWing::thesis(side, bodies.each_ref().map(|b| b.as_str()), "ibis");
-        wing.lengths = [dims.humerus, dims.ulna, dims.carpometacarpus + dims.primary];
-        wing.scale_chords_to_area(dims.wing_area, dims.ics);
-        spec.surfaces.extend(wing.surfaces());
-    }
-    spec
-}
 
 /// Aerodynamics that also accumulates the resultant force with the RK4 stage weights.
 struct Recorded {
@@ -63,10 +39,17 @@ impl Forces<f64> for Recorded {
 #[test]
 fn ibis_with_thesis_aero_carries_its_weight_and_makes_net_thrust() {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/birds/bald_ibis.toml");
-    let model = wingfarm::scene::load(&scene).unwrap();
+    // The shipped bird: its [aero] section holds the thesis plates (IbisWing::thesis, allometric
+    // lengths, chords scaled to the allometric wing area, builtin ibis polar).
+    let flyer = wingfarm::scene::load_flyer(&scene).unwrap();
+    let model = flyer.model;
     let dims = IbisDimensions::from_body_mass(model.total_mass()).unwrap();
     let mut forces = Recorded {
-        aero: AeroForces::new(&model, &thesis_aero(&dims)).unwrap(),
+        aero: AeroForces::new(
+            &model,
+            flyer.aero.as_ref().expect("bald_ibis.toml has [aero]"),
+        )
+        .unwrap(),
         stage: 0,
         impulse_rate: Vector3::zeros(),
     };
@@ -93,6 +76,9 @@ fn ibis_with_thesis_aero_carries_its_weight_and_makes_net_thrust() {
     let weight = model.total_mass() * -model.gravity.z;
     let (lift_ratio, thrust) = (mean.z / weight, mean.x);
     let (speed, altitude) = (state.v[0], state.q[1]);
+    eprintln!(
+        "beat 2: L_z/W = {lift_ratio:.3}, F_x = {thrust:+.3} N, V = {speed:.2} m/s, z = {altitude:.3} m"
+    );
     // Measured (RK4, Δt = 1e-4 s, beat 2 = 0.268–0.536 s, the reference applying the prescribed
     // velocity changes as impulses on the body): L_z/W = 0.865, F_x = +0.681 N, V = 12.97 m/s,
     // z = −0.293 m. (Before the reference kept momentum at the wrist flex' half-sine kinks:
