@@ -32,9 +32,10 @@ fn derivative(t: f32) {
     position_derivative();
 }
 
-fn is_bad(x: f32) -> bool {
-    // Non-finite (exponent all ones) or beyond any physical bound of a flyer's state.
-    return (bitcast<u32>(x) & 0x7f800000u) == 0x7f800000u || abs(x) > 1.0e6;
+// Non-finite (exponent all ones) or beyond `bound` (RUNAWAY_POSITION for q, RUNAWAY_VELOCITY for
+// v: the reference's divergence bounds, src/flight).
+fn is_bad(x: f32, bound: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) == 0x7f800000u || abs(x) > bound;
 }
 
 // One step of dt from t. Euler has one stage, RK4 four; both go through the single call site of

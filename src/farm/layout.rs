@@ -8,6 +8,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::flight::{RUNAWAY_POSITION, RUNAWAY_VELOCITY};
 use crate::model::{Actuation, JointKind, Model, Motion};
 
 /// Most bodies (links and the massless bodies of joint sequences) a flyer may have on the GPU.
@@ -176,7 +177,9 @@ pub fn wgsl_prelude() -> String {
          const MOTION_CONSTANT: u32 = {MOTION_CONSTANT}u;\n\
          const STATUS_OK: u32 = {STATUS_OK}u;\n\
          const STATUS_DIVERGED: u32 = {STATUS_DIVERGED}u;\n\
-         const STATUS_INVALID: u32 = {STATUS_INVALID}u;\n"
+         const STATUS_INVALID: u32 = {STATUS_INVALID}u;\n\
+         const RUNAWAY_POSITION: f32 = {RUNAWAY_POSITION:?};\n\
+         const RUNAWAY_VELOCITY: f32 = {RUNAWAY_VELOCITY:?};\n"
     )
 }
 

@@ -212,10 +212,10 @@ pub fn schedule_source(model: &Model) -> Result<String, LayoutError> {
     line!("fn state_is_bad() -> bool {{");
     line!("    var bad = false;");
     for k in 0..nq {
-        line!("    bad = bad || is_bad(q[{k}]);");
+        line!("    bad = bad || is_bad(q[{k}], RUNAWAY_POSITION);");
     }
     for k in 0..nv {
-        line!("    bad = bad || is_bad(v[{k}]);");
+        line!("    bad = bad || is_bad(v[{k}], RUNAWAY_VELOCITY);");
     }
     line!("    return bad;");
     line!("}}");
