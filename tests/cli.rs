@@ -1,37 +1,12 @@
 //! The `wingfarm` binary end to end: help, check on every preset, simulate's CSV, MJCF export,
 //! adapters, and every bad-input case (exit status 2 with FILE:LINE:COLUMN: KEY: MESSAGE).
 
+mod binary;
+
+use binary::{repo, stderr, stdout, tmp, wingfarm};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use wingfarm::model::JointKind;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Runs the binary in the repository root (so relative paths in messages are predictable).
-fn wingfarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wingfarm"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("run wingfarm")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wingfarm-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 #[test]
 fn help_works_for_every_command() {

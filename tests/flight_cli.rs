@@ -3,34 +3,10 @@
 //! aerodynamics on and off differ, and bad flight, bird and parameter files exit 2 with
 //! FILE:LINE:COLUMN: KEY: MESSAGE.
 
+mod binary;
+
+use binary::{repo, stderr, stdout, tmp, wingfarm};
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn wingfarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wingfarm"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("run wingfarm")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wingfarm-flight-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 const FLIGHTS: [&str; 4] = [
     "eagle_cruise",
