@@ -31,6 +31,17 @@ fn gpu() -> Option<GpuContext> {
     }
 }
 
+/// The kernel is f32 like the f32 reference but orders its operations differently: its error
+/// against f64 must stay within 10 x the f32 reference's own error (plus 1e-6 for quantities that
+/// the f32 reference happens to get almost exact).
+fn within_f32_yardstick(what: &str, err_ref: f64, err_gpu: f64) {
+    eprintln!("{what} error vs f64: f32 reference {err_ref:.1e}, GPU {err_gpu:.1e}");
+    assert!(
+        err_gpu <= 10.0 * err_ref + 1e-6,
+        "{what}: GPU error {err_gpu:e} exceeds 10 x the f32 reference's {err_ref:e}"
+    );
+}
+
 /// Every preset, plus the eagle with two prescribed wing joints (hybrid dynamics on the GPU).
 fn parity_models() -> Vec<Model> {
     let mut models = common::presets();
@@ -169,16 +180,10 @@ fn kinematics_and_dynamics_stages_match_f32_reference() {
                 err_gpu = err_gpu.max((p.qdd[i] as f64 - qdd64[i]).abs() / scale);
             }
         }
-        // The kernel is f32 like the f32 reference but orders its operations differently: its error
-        // against f64 must stay within a small multiple of the f32 reference's own error.
-        eprintln!(
-            "{}: q̈ error vs f64, relative to max |q̈|: f32 reference {err_ref:.1e}, GPU {err_gpu:.1e}",
-            model.name
-        );
-        assert!(
-            err_gpu <= 10.0 * err_ref + 1e-6,
-            "{}: GPU q̈ error {err_gpu:e} exceeds 10 x the f32 reference's {err_ref:e}",
-            model.name
+        within_f32_yardstick(
+            &format!("{}: q̈ (relative to max |q̈|)", model.name),
+            err_ref,
+            err_gpu,
         );
     }
 }
@@ -236,14 +241,10 @@ fn whole_runs_match_f64_reference() {
                     .max(common::max_rel_diff(&r.v, &s.v, vs))
                     .max(common::max_rel_diff(&r.q, &s.q, 1.0));
             }
-            eprintln!(
-                "{} {integrator:?} {steps} steps: state error vs f64: f32 reference {err_ref:.1e}, GPU {err_gpu:.1e}",
-                model.name
-            );
-            assert!(
-                err_gpu <= 10.0 * err_ref + 1e-6,
-                "{} {integrator:?}: GPU state error {err_gpu:e} exceeds 10 x the f32 reference's {err_ref:e}",
-                model.name
+            within_f32_yardstick(
+                &format!("{} {integrator:?} {steps} steps: state", model.name),
+                err_ref,
+                err_gpu,
             );
         }
     }
