@@ -2,5 +2,10 @@
 //! adapter (a discrete GPU or the lavapipe software adapter); [`layout`] is the one definition of
 //! what the host and the kernels share.
 
+pub mod evaluator;
 pub mod gpu;
 pub mod layout;
+
+pub use evaluator::{
+    BackendChoice, BatchEvaluator, BeatSetup, EvalError, Precision, Score, ScoreStatus,
+};

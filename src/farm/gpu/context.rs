@@ -39,6 +39,8 @@ pub enum GpuError {
         done: u32,
         asked: u32,
     },
+    #[error("not supported on the GPU backend: {0}")]
+    Unsupported(String),
     #[error("GPU readback failed: {0}")]
     Readback(String),
 }

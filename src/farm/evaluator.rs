@@ -1,0 +1,290 @@
+//! [`BatchEvaluator`]: N candidate wingbeats in, N [`Score`]s out — the one interface the
+//! optimizer uses, with a `gpu` backend (the WGSL kernels through wgpu) and a `cpu` backend
+//! (rayon over the reference, f64 or f32).
+//!
+//! Every candidate of a batch shares a [`BeatSetup`]: the flyer, time step and wind, the start
+//! state (at t_i − t_b when a previous wingbeat is blended in), the previous wingbeat's parameters,
+//! t_i, the desired path and the weights. Candidates differ only in their parameters.
+//!
+//! A candidate whose parameters are not finite or lie outside [0, 1] is [`ScoreStatus::Invalid`]
+//! and is not simulated; one whose state becomes non-finite or runs away is
+//! [`ScoreStatus::Diverged`]. Both have E = +∞ and never affect their neighbours.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::flight::{Beats, RunOptions, Status, WingbeatJob, evaluate_wingbeat};
+use crate::objective::{ObjectiveTerms, Path, TrunkState, Weights};
+use crate::reference::State;
+use crate::scene::{Flight, Flyer};
+use crate::wingbeat::WingbeatParams;
+
+use super::gpu::{GpuContext, GpuError};
+
+/// What every candidate of a batch shares.
+#[derive(Clone, Copy, Debug)]
+pub struct BeatSetup<'a> {
+    pub flyer: &'a Flyer,
+    pub opts: &'a RunOptions,
+    /// Start state (t = `t_start` − t_b when `prev` is blended in, else `t_start`).
+    pub start: &'a State<f64>,
+    /// The previous wingbeat's parameters (blended in over t_b), if any.
+    pub prev: Option<&'a WingbeatParams>,
+    /// t_i, s: when the candidate wingbeat starts.
+    pub t_start: f64,
+    /// Desired path p(s), v(s).
+    pub path: &'a Path,
+    pub weights: &'a Weights,
+}
+
+impl<'a> BeatSetup<'a> {
+    /// The first wingbeat of a flight scene, from its initial state.
+    pub fn first_of_flight(flight: &'a Flight, opts: &'a RunOptions) -> Self {
+        Self {
+            flyer: &flight.flyer,
+            opts,
+            start: &flight.initial,
+            prev: None,
+            t_start: flight.initial.t,
+            path: &flight.path,
+            weights: &flight.flyer.weights,
+        }
+    }
+
+    /// The reference's job for candidate `cur`.
+    pub fn job(&self, cur: &'a WingbeatParams) -> WingbeatJob<'a> {
+        WingbeatJob {
+            flyer: self.flyer,
+            opts: self.opts,
+            start: self.start,
+            beats: Some(Beats {
+                prev: self.prev,
+                cur,
+                t_start: self.t_start,
+            }),
+            prescribed_duration: 0.0,
+            path: self.path,
+            weights: self.weights,
+        }
+    }
+}
+
+/// How one candidate ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum ScoreStatus {
+    Ok,
+    /// Non-finite or runaway state after `step` steps, at time `t` (s).
+    Diverged { step: usize, t: f64 },
+    /// Not simulated: the parameters are not finite or outside [0, 1].
+    Invalid { reason: String },
+}
+
+/// One candidate's result.
+#[derive(Clone, Debug)]
+pub struct Score {
+    pub status: ScoreStatus,
+    /// The six unweighted terms (+∞ unless ok).
+    pub terms: ObjectiveTerms,
+    /// E = Σ w·E_term (+∞ unless ok).
+    pub energy: f64,
+    /// State at the wingbeat's end (at divergence for a diverged one; the start for an invalid
+    /// one), f64.
+    pub end: State<f64>,
+    /// The trunk at the end (NaN unless ok).
+    pub end_trunk: TrunkState,
+}
+
+impl Score {
+    pub fn is_ok(&self) -> bool {
+        self.status == ScoreStatus::Ok
+    }
+
+    fn invalid(setup: &BeatSetup<'_>, reason: String) -> Self {
+        Self {
+            status: ScoreStatus::Invalid { reason },
+            terms: infinite_terms(),
+            energy: f64::INFINITY,
+            end: setup.start.clone(),
+            end_trunk: nan_trunk(),
+        }
+    }
+}
+
+fn infinite_terms() -> ObjectiveTerms {
+    let inf = f64::INFINITY;
+    ObjectiveTerms {
+        p: inf,
+        v: inf,
+        q: inf,
+        omega: inf,
+        u: inf,
+        b: inf,
+    }
+}
+
+fn nan_trunk() -> TrunkState {
+    use nalgebra::{UnitQuaternion, Vector3};
+    TrunkState {
+        pos: Vector3::repeat(f64::NAN),
+        vel: Vector3::repeat(f64::NAN),
+        rot: UnitQuaternion::identity(),
+    }
+}
+
+/// Scalar type of the CPU backend.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    F64,
+    F32,
+}
+
+/// Which backend the user asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendChoice {
+    /// The GPU if an adapter exists, else the CPU (with a notice).
+    Auto,
+    Gpu,
+    Cpu,
+}
+
+/// Why an evaluator could not be built or a batch not scored.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error("--backend gpu: {0}")]
+    Gpu(#[from] GpuError),
+    #[error("{0}")]
+    Flight(#[from] crate::flight::FlightError),
+}
+
+/// The backend in use.
+pub enum Backend {
+    Gpu(Box<GpuContext>),
+    Cpu(Precision),
+}
+
+/// Scores batches of candidate wingbeats; see the module docs.
+pub struct BatchEvaluator {
+    pub backend: Backend,
+    /// One line for the user when the choice was not what was asked (e.g. the CPU fallback).
+    pub notice: Option<String>,
+}
+
+impl BatchEvaluator {
+    /// A CPU evaluator (rayon over the reference in `precision`).
+    pub fn cpu(precision: Precision) -> Self {
+        Self {
+            backend: Backend::Cpu(precision),
+            notice: None,
+        }
+    }
+
+    /// The evaluator the user asked for: `Gpu` fails clearly without an adapter (or without one
+    /// matching `adapter`); `Auto` falls back to the f64 CPU backend with a [`Self::notice`].
+    pub fn new(choice: BackendChoice, adapter: Option<&str>) -> Result<Self, EvalError> {
+        match choice {
+            BackendChoice::Cpu => Ok(Self::cpu(Precision::F64)),
+            BackendChoice::Gpu => Ok(Self {
+                backend: Backend::Gpu(Box::new(GpuContext::new(adapter)?)),
+                notice: None,
+            }),
+            BackendChoice::Auto => match GpuContext::new(adapter) {
+                Ok(ctx) => Ok(Self {
+                    backend: Backend::Gpu(Box::new(ctx)),
+                    notice: None,
+                }),
+                Err(GpuError::NoAdapter) => Ok(Self {
+                    notice: Some(
+                        "no GPU adapter found: scoring on the CPU (rayon, f64 reference)".into(),
+                    ),
+                    ..Self::cpu(Precision::F64)
+                }),
+                Err(e) => Err(e.into()),
+            },
+        }
+    }
+
+    /// A short name of the backend, e.g. `cpu (f64, 2 threads)` or `gpu (llvmpipe …, Vulkan)`.
+    pub fn describe(&self) -> String {
+        match &self.backend {
+            Backend::Cpu(p) => format!(
+                "cpu ({}, {} threads)",
+                match p {
+                    Precision::F64 => "f64",
+                    Precision::F32 => "f32",
+                },
+                rayon::current_num_threads()
+            ),
+            Backend::Gpu(ctx) => format!("gpu ({}, {})", ctx.adapter.name, ctx.adapter.backend),
+        }
+    }
+
+    /// Scores every candidate of `params` against `setup`, in order.
+    pub fn evaluate(
+        &mut self,
+        setup: &BeatSetup<'_>,
+        params: &[WingbeatParams],
+    ) -> Result<Vec<Score>, EvalError> {
+        match &self.backend {
+            Backend::Cpu(p) => cpu_scores(setup, params, *p),
+            Backend::Gpu(_) => Err(EvalError::Gpu(GpuError::Unsupported(
+                "the flight-step kernels (feathers, aero, control, objective) are not built yet"
+                    .into(),
+            ))),
+        }
+    }
+}
+
+/// The reason a parameter vector is not scored, if any.
+pub fn invalid_reason(p: &WingbeatParams) -> Option<String> {
+    p.values
+        .iter()
+        .enumerate()
+        .find(|(_, x)| !(x.is_finite() && (0.0..=1.0).contains(*x)))
+        .map(|(i, x)| {
+            format!(
+                "parameter {} ({}) = {x} is outside [0, 1]",
+                i,
+                WingbeatParams::names()[i]
+            )
+        })
+}
+
+/// One candidate on the reference.
+pub fn cpu_score(
+    setup: &BeatSetup<'_>,
+    p: &WingbeatParams,
+    precision: Precision,
+) -> Result<Score, EvalError> {
+    if let Some(reason) = invalid_reason(p) {
+        return Ok(Score::invalid(setup, reason));
+    }
+    let job = setup.job(p);
+    let out = match precision {
+        Precision::F64 => evaluate_wingbeat::<f64>(&job, &mut |_| {})?,
+        Precision::F32 => evaluate_wingbeat::<f32>(&job, &mut |_| {})?,
+    };
+    Ok(Score {
+        status: match out.status {
+            Status::Ok => ScoreStatus::Ok,
+            Status::Diverged { step, t } => ScoreStatus::Diverged { step, t },
+        },
+        terms: out.terms,
+        energy: out.energy,
+        end: out.end,
+        end_trunk: out.end_trunk,
+    })
+}
+
+fn cpu_scores(
+    setup: &BeatSetup<'_>,
+    params: &[WingbeatParams],
+    precision: Precision,
+) -> Result<Vec<Score>, EvalError> {
+    params
+        .par_iter()
+        .map(|p| cpu_score(setup, p, precision))
+        .collect()
+}
