@@ -41,7 +41,7 @@ fn every_bundled_flight_evaluates_to_six_finite_terms() {
         let params = f.flyer.wingbeat.as_ref().map(|_| &p);
         let job = WingbeatJob::first_of_flight(&f, &opts, params);
         let mut steps = 0;
-        let o = evaluate_wingbeat::<f64>(&job, &mut |_| steps += 1).unwrap();
+        let o = evaluate_wingbeat::<f64>(&job, &mut |_, _| steps += 1).unwrap();
         assert_eq!(o.status, Status::Ok, "{name}");
         assert_eq!(steps, o.steps, "{name}: observer called once per step");
         assert!(
@@ -79,7 +79,7 @@ fn the_ibis_is_prescribed_and_scored_over_one_period() {
     );
     let opts = RunOptions::of_flight(&f);
     let job = WingbeatJob::first_of_flight(&f, &opts, None);
-    let o = evaluate_wingbeat::<f64>(&job, &mut |_| {}).unwrap();
+    let o = evaluate_wingbeat::<f64>(&job, &mut |_, _| {}).unwrap();
     // The body cannot rotate and has no forearm-twist actuators or feathers.
     assert_eq!(
         (o.terms.q, o.terms.omega, o.terms.u, o.terms.b),
@@ -93,7 +93,7 @@ fn symmetry_run(f: &Flight, p: &WingbeatParams) -> ([f64; 4], f64) {
     let opts = RunOptions::of_flight(f);
     let job = WingbeatJob::first_of_flight(f, &opts, Some(p));
     let mut worst = [0.0f64; 4];
-    let o = evaluate_wingbeat::<f64>(&job, &mut |s| {
+    let o = evaluate_wingbeat::<f64>(&job, &mut |s, _| {
         let (x, v, rpy) = trunk(s);
         for (w, now) in worst.iter_mut().zip([x.y, v.y, rpy[0], rpy[2]]) {
             *w = w.max(now.abs());
@@ -141,8 +141,11 @@ fn aerodynamics_on_and_off_differ() {
         ..on.clone()
     };
     let run = |o: &RunOptions| {
-        evaluate_wingbeat::<f64>(&WingbeatJob::first_of_flight(&f, o, Some(&p)), &mut |_| {})
-            .unwrap()
+        evaluate_wingbeat::<f64>(
+            &WingbeatJob::first_of_flight(&f, o, Some(&p)),
+            &mut |_, _| {},
+        )
+        .unwrap()
     };
     let (a, b) = (run(&on), run(&off));
     // Without air the eagle falls ballistically: Δz ≈ −g t²/2 over the wingbeat.
@@ -168,8 +171,8 @@ fn an_evaluation_is_deterministic() {
     let opts = RunOptions::of_flight(&f);
     let p = default_params(&f.flyer);
     let job = WingbeatJob::first_of_flight(&f, &opts, Some(&p));
-    let a = evaluate_wingbeat::<f64>(&job, &mut |_| {}).unwrap();
-    let b = evaluate_wingbeat::<f64>(&job, &mut |_| {}).unwrap();
+    let a = evaluate_wingbeat::<f64>(&job, &mut |_, _| {}).unwrap();
+    let b = evaluate_wingbeat::<f64>(&job, &mut |_, _| {}).unwrap();
     assert_eq!(a.terms, b.terms);
     assert_eq!(a.energy.to_bits(), b.energy.to_bits());
     assert_eq!(a.end, b.end);
@@ -184,7 +187,7 @@ fn a_diverging_candidate_is_reported_with_infinite_energy() {
     let opts = RunOptions::of_flight(&f);
     let p = default_params(&f.flyer);
     let job = WingbeatJob::first_of_flight(&f, &opts, Some(&p));
-    let o = evaluate_wingbeat::<f64>(&job, &mut |_| {}).unwrap();
+    let o = evaluate_wingbeat::<f64>(&job, &mut |_, _| {}).unwrap();
     assert!(
         matches!(o.status, Status::Diverged { .. }),
         "{:?}",
@@ -193,7 +196,7 @@ fn a_diverging_candidate_is_reported_with_infinite_energy() {
     assert_eq!(o.energy, f64::INFINITY);
     assert!(o.terms.as_array().iter().all(|x| *x == f64::INFINITY));
     // The same in f32 (the GPU's precision): diverged, not a panic.
-    let o = evaluate_wingbeat::<f32>(&job, &mut |_| {}).unwrap();
+    let o = evaluate_wingbeat::<f32>(&job, &mut |_, _| {}).unwrap();
     assert!(matches!(o.status, Status::Diverged { .. }));
 }
 
@@ -203,8 +206,8 @@ fn f32_follows_f64_over_a_wingbeat() {
     let opts = RunOptions::of_flight(&f);
     let p = default_params(&f.flyer);
     let job = WingbeatJob::first_of_flight(&f, &opts, Some(&p));
-    let a = evaluate_wingbeat::<f64>(&job, &mut |_| {}).unwrap();
-    let b = evaluate_wingbeat::<f32>(&job, &mut |_| {}).unwrap();
+    let a = evaluate_wingbeat::<f64>(&job, &mut |_, _| {}).unwrap();
+    let b = evaluate_wingbeat::<f32>(&job, &mut |_, _| {}).unwrap();
     assert_eq!(b.status, Status::Ok);
     let d = (a.end_trunk.pos - b.end_trunk.pos).norm();
     assert!(d < 1e-2, "f32 end position differs by {d} m");

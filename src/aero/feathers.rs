@@ -510,6 +510,17 @@ pub struct FeatherState<T: Real> {
 }
 
 impl<T: Real> FeatherState<T> {
+    /// Casts the state to another scalar type.
+    pub fn cast<U: Real>(&self) -> FeatherState<U> {
+        let c = |x: &T| -> U { real(nalgebra::try_convert::<T, f64>(*x).unwrap_or(f64::NAN)) };
+        FeatherState {
+            bend: self.bend.iter().map(c).collect(),
+            twist: self.twist.iter().map(c).collect(),
+            bend_eq: self.bend_eq.iter().map(c).collect(),
+            twist_eq: self.twist_eq.iter().map(c).collect(),
+        }
+    }
+
     /// Unbent, untwisted feathers.
     pub fn new(f: &Feathers<T>) -> Self {
         let (ns, nf) = (f.segment_count(), f.feathers.len());

@@ -92,7 +92,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
     let mut rows: Vec<State<f64>> = Vec::new();
     let keep = args.trajectory.is_some();
-    let outcome = evaluate_wingbeat::<f64>(&job, &mut |s| {
+    let outcome = evaluate_wingbeat::<f64>(&job, &mut |s, _| {
         if keep {
             rows.push(s.clone());
         }

@@ -13,6 +13,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::aero::FeatherState;
 use crate::flight::{Beats, RunOptions, Status, WingbeatJob, evaluate_wingbeat};
 use crate::objective::{ObjectiveTerms, Path, TrunkState, Weights};
 use crate::reference::State;
@@ -28,6 +29,8 @@ pub struct BeatSetup<'a> {
     pub opts: &'a RunOptions,
     /// Start state (t = `t_start` − t_b when `prev` is blended in, else `t_start`).
     pub start: &'a State<f64>,
+    /// The feathers at the start (`None`: unbent).
+    pub start_feathers: Option<&'a FeatherState<f64>>,
     /// The previous wingbeat's parameters (blended in over t_b), if any.
     pub prev: Option<&'a WingbeatParams>,
     /// t_i, s: when the candidate wingbeat starts.
@@ -44,6 +47,7 @@ impl<'a> BeatSetup<'a> {
             flyer: &flight.flyer,
             opts,
             start: &flight.initial,
+            start_feathers: None,
             prev: None,
             t_start: flight.initial.t,
             path: &flight.path,
@@ -57,6 +61,7 @@ impl<'a> BeatSetup<'a> {
             flyer: self.flyer,
             opts: self.opts,
             start: self.start,
+            start_feathers: self.start_feathers,
             beats: Some(Beats {
                 prev: self.prev,
                 cur,
@@ -75,9 +80,14 @@ impl<'a> BeatSetup<'a> {
 pub enum ScoreStatus {
     Ok,
     /// Non-finite or runaway state after `step` steps, at time `t` (s).
-    Diverged { step: usize, t: f64 },
+    Diverged {
+        step: usize,
+        t: f64,
+    },
     /// Not simulated: the parameters are not finite or outside [0, 1].
-    Invalid { reason: String },
+    Invalid {
+        reason: String,
+    },
 }
 
 /// One candidate's result.
@@ -93,6 +103,8 @@ pub struct Score {
     pub end: State<f64>,
     /// The trunk at the end (NaN unless ok).
     pub end_trunk: TrunkState,
+    /// The feathers at the end (ok candidates with feathered aerodynamics).
+    pub end_feathers: Option<FeatherState<f64>>,
 }
 
 impl Score {
@@ -107,6 +119,7 @@ impl Score {
             energy: f64::INFINITY,
             end: setup.start.clone(),
             end_trunk: nan_trunk(),
+            end_feathers: None,
         }
     }
 }
@@ -263,8 +276,8 @@ pub fn cpu_score(
     }
     let job = setup.job(p);
     let out = match precision {
-        Precision::F64 => evaluate_wingbeat::<f64>(&job, &mut |_| {})?,
-        Precision::F32 => evaluate_wingbeat::<f32>(&job, &mut |_| {})?,
+        Precision::F64 => evaluate_wingbeat::<f64>(&job, &mut |_, _| {})?,
+        Precision::F32 => evaluate_wingbeat::<f32>(&job, &mut |_, _| {})?,
     };
     Ok(Score {
         status: match out.status {
@@ -275,6 +288,7 @@ pub fn cpu_score(
         energy: out.energy,
         end: out.end,
         end_trunk: out.end_trunk,
+        end_feathers: out.end_feathers,
     })
 }
 

@@ -23,7 +23,7 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use crate::aero::{AeroError, AeroForces, WindSpec};
+use crate::aero::{AeroError, AeroForces, FeatherState, WindSpec};
 use crate::control::WingbeatController;
 use crate::model::Model;
 use crate::objective::{
@@ -261,6 +261,8 @@ pub struct WingbeatOutcome {
     pub steps: usize,
     /// The state at t1 (or at divergence), f64.
     pub end: State<f64>,
+    /// The feathers' bend and twist at t1 (`None` without feathered aerodynamics).
+    pub end_feathers: Option<FeatherState<f64>>,
     /// The trunk at t0 and at t1.
     pub start_trunk: TrunkState,
     pub end_trunk: TrunkState,
@@ -277,6 +279,8 @@ pub struct WingbeatJob<'a> {
     pub opts: &'a RunOptions,
     /// Start state (at `t_start − t_b` when a previous wingbeat is blended in).
     pub start: &'a State<f64>,
+    /// The feathers' bend and twist at the start (`None`: unbent, as at the start of a flight).
+    pub start_feathers: Option<&'a FeatherState<f64>>,
     /// Parameters (previous, current) and t_i; `None` for a prescribed-kinematics flyer.
     pub beats: Option<Beats<'a>>,
     /// Interval length for a flyer without wingbeat parameters, s.
@@ -299,6 +303,7 @@ impl<'a> WingbeatJob<'a> {
             flyer: &flight.flyer,
             opts,
             start: &flight.initial,
+            start_feathers: None,
             beats: params.map(|p| Beats {
                 prev: None,
                 cur: p,
@@ -314,11 +319,11 @@ impl<'a> WingbeatJob<'a> {
 /// Simulates one wingbeat in scalar type `T` and scores it (Wu & Popović §5.1): from the start
 /// state to the wingbeat's end t1 = t_i + T (or start + `prescribed_duration`), round((t1 − t0)/Δt)
 /// steps of [`Runner::step`], the objective sampled after each; then finalized against the
-/// merging path from the start trunk. `observe` sees the state after every step (e.g. to
-/// write a trajectory); it is not called for a diverged state.
+/// merging path from the start trunk. `observe` sees the state and the feathers after every
+/// step (e.g. to write a trajectory); it is not called for a diverged state.
 pub fn evaluate_wingbeat<T: Real>(
     job: &WingbeatJob<'_>,
-    observe: &mut dyn FnMut(&State<T>),
+    observe: &mut dyn FnMut(&State<T>, Option<&FeatherState<T>>),
 ) -> Result<WingbeatOutcome, FlightError> {
     let model: &Model = &job.flyer.model;
     if job.flyer.wingbeat.is_some() && job.beats.is_none() {
@@ -328,6 +333,22 @@ pub fn evaluate_wingbeat<T: Real>(
         )));
     }
     let mut runner = Runner::<T>::new(job.flyer, job.opts, job.beats)?;
+    if let (Some(a), Some(f)) = (runner.aero.as_mut(), job.start_feathers) {
+        let f: FeatherState<T> = f.cast();
+        if f.bend.len() != a.feather_state.bend.len()
+            || f.twist.len() != a.feather_state.twist.len()
+        {
+            return Err(FlightError::Invalid(format!(
+                "start feathers have {} segments and {} feathers; {} has {} and {}",
+                f.bend.len(),
+                f.twist.len(),
+                model.name,
+                a.feather_state.bend.len(),
+                a.feather_state.twist.len()
+            )));
+        }
+        a.feather_state = f;
+    }
     let t0 = job.start.t;
     let t1 = match &runner.control {
         Some(c) => f64_of(c.targets.t_end()),
@@ -367,6 +388,7 @@ pub fn evaluate_wingbeat<T: Real>(
                 t1,
                 steps: k + 1,
                 end,
+                end_feathers: None,
                 start_trunk,
                 end_trunk: TrunkState {
                     pos: Vector3::repeat(f64::NAN),
@@ -378,7 +400,7 @@ pub fn evaluate_wingbeat<T: Real>(
             });
         }
         runner.observe(&state, &mut acc);
-        observe(&state);
+        observe(&state, runner.aero.as_ref().map(|a| &a.feather_state));
     }
     let end_trunk = trunk_of(&runner.sim.mech, &runner.kin);
     let wind = job
@@ -404,6 +426,7 @@ pub fn evaluate_wingbeat<T: Real>(
         t1,
         steps,
         end: state.cast(),
+        end_feathers: runner.aero.as_ref().map(|a| a.feather_state.cast()),
         start_trunk,
         end_trunk,
         s1: eval.s1,
