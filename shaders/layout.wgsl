@@ -33,8 +33,9 @@ struct StepParams {
     step0: u32,
     integrator: u32,          // 0 = semi-implicit Euler, 1 = RK4
     dt: f32,
-    t0: f32,
-    _pad: vec2<f32>,
+    t0: f32,                  // s (flight batches: relative to the wingbeat's start t_i)
+    capacity: u32,
+    has_prev: u32,            // 1 when a previous wingbeat is blended in
 }
 
 @group(0) @binding(0) var<uniform> model: ModelHeader;
@@ -46,3 +47,40 @@ struct StepParams {
 @group(0) @binding(5) var<storage, read_write> status: array<u32>;
 // Per-candidate joint forces from outside the kernel (tests, constant actuation), N m or N.
 @group(0) @binding(6) var<storage, read> tau_in: array<f32>;
+
+// ---- Flight batches (src/farm/layout.rs FeatherGpu and the *_STRIDE constants) ----
+
+struct Feather {
+    root: vec3<f32>,          // P_0, m, body frame
+    length: f32,              // m
+    plane_normal: vec3<f32>,  // p
+    seg_area: f32,            // w L / n, m^2
+    dir0: vec3<f32>,          // e0: shaft at fan 0
+    vane_offset: f32,         // delta, m
+    perp0: vec3<f32>,         // p x e0
+    side: f32,                // +-1
+    fan_folded: f32,          // rad
+    fan_delta: f32,
+    twist_folded: f32,
+    twist_delta: f32,
+    decay: f32,               // exp(-dt / T_c)
+    twist_open: f32,          // 1/k, rad/(N m)
+    twist_closed: f32,
+    _pad: f32,
+    seg_compliance: array<f32, MAX_FEATHER_SEGMENTS>,  // 1/k_i, rad/(N m)
+    polar: vec4<u32>,         // word offsets of the lift and drag curves, 0, 0
+    ids: vec4<u32>,           // first segment, segments, alpha mode (0 tangent, 1 chord), 0
+}
+
+@group(0) @binding(9) var<storage, read> feathers: array<Feather>;
+// Polar curves (see Feather.polar).
+@group(0) @binding(10) var<storage, read> aero_words: array<f32>;
+// Candidate-independent values per half step h (time t0 + h dt/2): TIMELINE_STRIDE floats each.
+@group(0) @binding(11) var<storage, read> timeline: array<f32>;
+// Each candidate's decoded wingbeat: BEAT_STRIDE floats each.
+@group(0) @binding(12) var<storage, read> beats: array<f32>;
+// Feature-major feather state: value k of candidate c at k * capacity + c; k runs over bend
+// (N_SEGMENTS), twist (N_FEATHERS), bend_eq (N_SEGMENTS), twist_eq (N_FEATHERS).
+@group(0) @binding(13) var<storage, read_write> feather_state: array<f32>;
+// Each candidate's objective accumulator: OBJECTIVE_STRIDE floats each.
+@group(0) @binding(14) var<storage, read_write> objective_acc: array<f32>;

@@ -1,5 +1,7 @@
 // The batch step: one candidate per invocation, `params.steps` steps per dispatch. The step is the
-// ordered list of stages: set_prescribed -> kinematics -> forces -> dynamics -> integrate.
+// ordered list of stages: set_prescribed -> kinematics -> forces -> dynamics -> integrate, where
+// the generated `forces` of a flight batch runs feathers -> aero -> control; after each step a
+// flight batch updates the feathers and samples the objective (the generated `after_step`).
 
 @group(0) @binding(7) var<storage, read_write> probe_out: array<f32>;
 // Steps each candidate has completed since its upload (diverged candidates stop counting). Some adapters cut long invocations short:
@@ -13,7 +15,8 @@ var<private> acc_q: array<f32, MAX_NQ>;
 var<private> acc_v: array<f32, MAX_NV>;
 var<private> cand: u32;
 
-// Stage `forces`: joint forces from outside (tau_in) minus viscous damping; no external forces yet.
+// Stage `forces`, per body: joint forces from outside (tau_in) minus viscous damping, external
+// forces cleared (a flight batch then adds aerodynamics and PD torques).
 fn forces_body(i: u32, vi: u32, nv: u32) {
     let b = BODIES[i];
     for (var k = 0u; k < nv; k++) {
@@ -23,11 +26,12 @@ fn forces_body(i: u32, vi: u32, nv: u32) {
     fext_torque[i] = vec3<f32>(0.0);
 }
 
-// (q_dot, q_ddot) at time t; the stage functions are the generated schedule's (one call per body).
-fn derivative(t: f32) {
+// (q_dot, q_ddot) at time t, timeline entry h (half steps since t0); the stage functions are the
+// generated schedule's (one call per body).
+fn derivative(t: f32, h: u32) {
     set_prescribed(t, true);
     kinematics();
-    forces();
+    forces(t, h);
     dynamics();
     position_derivative();
 }
@@ -40,14 +44,16 @@ fn is_bad(x: f32, bound: f32) -> bool {
 
 // One step of dt from t. Euler has one stage, RK4 four; both go through the single call site of
 // `derivative` (one inlined copy keeps the kernel small for drivers that compile it, e.g. llvmpipe).
-fn advance(t: f32, dt: f32) {
+// h0 is the timeline entry at t (stage times t, t + dt/2, t + dt are entries h0, h0 + 1, h0 + 2).
+fn advance(t: f32, dt: f32, h0: u32) {
     let rk4 = params.integrator == 1u;
     if (rk4) { rk4_begin(); }
     let n_stages = select(1u, 4u, rk4);
     for (var k = 0u; k < n_stages; k++) {
         // RK4 stage k at t + c_k dt with weight w_k; the next stage starts at x0 + h_k k_k.
         let c = select(0.5, select(0.0, 1.0, k == 3u), k == 0u || k == 3u);
-        derivative(t + c * dt);
+        let hk = h0 + select(1u, select(0u, 2u, k == 3u), k == 0u || k == 3u);
+        derivative(t + c * dt, hk);
         if (rk4) {
             let w = select(2.0, 1.0, k == 0u || k == 3u);
             let h = select(select(dt, 0.0, k == 3u), 0.5 * dt, k < 2u);
@@ -68,10 +74,13 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (cand >= params.n_candidates) { return; }
     if (status[cand] != STATUS_OK) { return; }
     load_state();
+    load_flight();
     var done = 0u;
     for (var s = 0u; s < params.steps; s++) {
-        let t = params.t0 + f32(params.step0 + s) * params.dt;
-        advance(t, params.dt);
+        let step = params.step0 + s;
+        if (candidate_finished(step)) { break; }
+        let t = params.t0 + f32(step) * params.dt;
+        advance(t, params.dt, 2u * step);
         set_prescribed(t + params.dt, false);
         done = s + 1u;
         if (state_is_bad()) {
@@ -79,27 +88,39 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
             status[cand] = STATUS_DIVERGED;
             break;
         }
+        after_step(t + params.dt, 2u * step + 2u, params.dt);
     }
     store_state();
+    store_flight();
     progress[cand] += done;
 }
 
-// Probe of the kinematics and dynamics stages at the stored state (parity tests): writes, per
-// candidate, qdd (MAX_NV), then per body world position (3) and world rotation (9, column-major).
+// Probe of the kinematics, force and dynamics stages at the stored state (parity tests): writes,
+// per candidate, qdd (MAX_NV), tau after the force stage (MAX_NV), then per body world position
+// (3), world rotation (9, column-major), external force (3) and torque (3).
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn probe_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
     cand = gid.x;
     if (cand >= params.n_candidates) { return; }
     load_state();
-    derivative(params.t0);
-    let stride = MAX_NV + MAX_BODIES * 12u;
+    load_flight();
+    set_prescribed(params.t0, true);
+    kinematics();
+    forces(params.t0, 0u);
+    let stride = 2u * MAX_NV + MAX_BODIES * 18u;
     let base = cand * stride;
+    for (var i = 0u; i < MAX_NV; i++) { probe_out[base + MAX_NV + i] = select(0.0, tau[i], i < model.nv); }
+    dynamics();
     for (var i = 0u; i < MAX_NV; i++) { probe_out[base + i] = select(0.0, qdd[i], i < model.nv); }
     for (var i = 0u; i < model.n_bodies; i++) {
-        let o = base + MAX_NV + i * 12u;
+        let o = base + 2u * MAX_NV + i * 18u;
         probe_out[o] = kin_pos[i].x; probe_out[o + 1u] = kin_pos[i].y; probe_out[o + 2u] = kin_pos[i].z;
         for (var c = 0u; c < 3u; c++) {
             for (var r = 0u; r < 3u; r++) { probe_out[o + 3u + c * 3u + r] = kin_rot[i][c][r]; }
+        }
+        for (var k = 0u; k < 3u; k++) {
+            probe_out[o + 12u + k] = fext_force[i][k];
+            probe_out[o + 15u + k] = fext_torque[i][k];
         }
     }
 }

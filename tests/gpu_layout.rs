@@ -4,7 +4,8 @@
 use std::mem::{offset_of, size_of};
 
 use wingfarm::farm::gpu::shaders::batch_module_source;
-use wingfarm::farm::layout::{BodyGpu, ModelHeader, StepParams};
+use wingfarm::farm::layout::{BodyGpu, FeatherGpu, ModelHeader, StepParams};
+use wingfarm::farm::pack_flight::{FlightPack, pack_flyer};
 
 fn module() -> naga::Module {
     module_for(
@@ -17,7 +18,11 @@ fn module() -> naga::Module {
 }
 
 fn module_for(model: &wingfarm::model::Model) -> naga::Module {
-    let src = batch_module_source(model).unwrap();
+    flight_module_for(model, None)
+}
+
+fn flight_module_for(model: &wingfarm::model::Model, pack: Option<&FlightPack>) -> naga::Module {
+    let src = batch_module_source(model, pack).unwrap();
     let module =
         naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
     naga::valid::Validator::new(
@@ -93,8 +98,43 @@ fn shaders_validate_and_shared_structs_match() {
         &m,
         "StepParams",
         size_of::<StepParams>(),
-        offsets!(StepParams; n_candidates, steps, step0, integrator, dt, t0, _pad),
+        offsets!(StepParams; n_candidates, steps, step0, integrator, dt, t0, capacity, has_prev),
     );
+    let (flyer, pack) = eagle_flight();
+    let m = flight_module_for(&flyer.model, Some(&pack));
+    check(
+        &m,
+        "Feather",
+        size_of::<FeatherGpu>(),
+        offsets!(FeatherGpu; root, length, plane_normal, seg_area, dir0, vane_offset, perp0, side, fan_folded, fan_delta, twist_folded, twist_delta, decay, twist_open, twist_closed, _pad, seg_compliance, polar, ids),
+    );
+}
+
+fn eagle_flight() -> (wingfarm::scene::Flyer, FlightPack) {
+    let flyer = wingfarm::scene::load_flyer(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/birds/eagle.toml"
+    )))
+    .unwrap();
+    let pack = pack_flyer(&flyer).unwrap();
+    (flyer, pack)
+}
+
+/// The flight module (feathers, aero, control and objective stages) validates for every bird with
+/// wingbeats; the prescribed-kinematics ibis is refused with a reason.
+#[test]
+fn every_flight_module_validates() {
+    for bird in ["eagle", "raven", "sparrow"] {
+        let path = format!("{}/scenes/birds/{bird}.toml", env!("CARGO_MANIFEST_DIR"));
+        let flyer = wingfarm::scene::load_flyer(std::path::Path::new(&path)).unwrap();
+        let pack = pack_flyer(&flyer).unwrap();
+        assert!(pack.n_feathers() > 0 && pack.groups.len() > 1, "{bird}");
+        flight_module_for(&flyer.model, Some(&pack));
+    }
+    let path = format!("{}/scenes/birds/bald_ibis.toml", env!("CARGO_MANIFEST_DIR"));
+    let ibis = wingfarm::scene::load_flyer(std::path::Path::new(&path)).unwrap();
+    let err = pack_flyer(&ibis).unwrap_err().to_string();
+    assert!(err.contains("[wingbeat]"), "{err}");
 }
 
 #[test]

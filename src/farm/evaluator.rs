@@ -20,7 +20,7 @@ use crate::reference::State;
 use crate::scene::{Flight, Flyer};
 use crate::wingbeat::WingbeatParams;
 
-use super::gpu::{GpuContext, GpuError};
+use super::gpu::{BatchTimes, GpuContext, GpuError, GpuFlight};
 
 /// What every candidate of a batch shares.
 #[derive(Clone, Copy, Debug)]
@@ -112,7 +112,19 @@ impl Score {
         self.status == ScoreStatus::Ok
     }
 
-    fn invalid(setup: &BeatSetup<'_>, reason: String) -> Self {
+    /// A diverged candidate's score: `end` the state at divergence after `step` steps at `t` (s).
+    pub(crate) fn diverged(end: State<f64>, step: usize, t: f64) -> Self {
+        Self {
+            status: ScoreStatus::Diverged { step, t },
+            terms: infinite_terms(),
+            energy: f64::INFINITY,
+            end,
+            end_trunk: nan_trunk(),
+            end_feathers: None,
+        }
+    }
+
+    pub(crate) fn invalid(setup: &BeatSetup<'_>, reason: String) -> Self {
         Self {
             status: ScoreStatus::Invalid { reason },
             terms: infinite_terms(),
@@ -174,7 +186,12 @@ pub enum EvalError {
 
 /// The backend in use.
 pub enum Backend {
-    Gpu(Box<GpuContext>),
+    /// The device and the flight kernels of the latest flyer (built on first use, rebuilt when
+    /// the flyer, time step or batch size outgrows them).
+    Gpu {
+        ctx: Box<GpuContext>,
+        flight: Option<Box<GpuFlight>>,
+    },
     Cpu(Precision),
 }
 
@@ -183,6 +200,9 @@ pub struct BatchEvaluator {
     pub backend: Backend,
     /// One line for the user when the choice was not what was asked (e.g. the CPU fallback).
     pub notice: Option<String>,
+    /// Time split of the batches scored so far (GPU backend; the CPU backend counts all of its
+    /// time as dispatch).
+    pub times: BatchTimes,
 }
 
 impl BatchEvaluator {
@@ -191,6 +211,7 @@ impl BatchEvaluator {
         Self {
             backend: Backend::Cpu(precision),
             notice: None,
+            times: BatchTimes::default(),
         }
     }
 
@@ -199,15 +220,9 @@ impl BatchEvaluator {
     pub fn new(choice: BackendChoice, adapter: Option<&str>) -> Result<Self, EvalError> {
         match choice {
             BackendChoice::Cpu => Ok(Self::cpu(Precision::F64)),
-            BackendChoice::Gpu => Ok(Self {
-                backend: Backend::Gpu(Box::new(GpuContext::new(adapter)?)),
-                notice: None,
-            }),
+            BackendChoice::Gpu => Ok(Self::gpu(GpuContext::new(adapter)?)),
             BackendChoice::Auto => match GpuContext::new(adapter) {
-                Ok(ctx) => Ok(Self {
-                    backend: Backend::Gpu(Box::new(ctx)),
-                    notice: None,
-                }),
+                Ok(ctx) => Ok(Self::gpu(ctx)),
                 Err(GpuError::NoAdapter) => Ok(Self {
                     notice: Some(
                         "no GPU adapter found: scoring on the CPU (rayon, f64 reference)".into(),
@@ -216,6 +231,18 @@ impl BatchEvaluator {
                 }),
                 Err(e) => Err(e.into()),
             },
+        }
+    }
+
+    /// A GPU evaluator on `ctx`.
+    pub fn gpu(ctx: GpuContext) -> Self {
+        Self {
+            backend: Backend::Gpu {
+                ctx: Box::new(ctx),
+                flight: None,
+            },
+            notice: None,
+            times: BatchTimes::default(),
         }
     }
 
@@ -230,7 +257,9 @@ impl BatchEvaluator {
                 },
                 rayon::current_num_threads()
             ),
-            Backend::Gpu(ctx) => format!("gpu ({}, {})", ctx.adapter.name, ctx.adapter.backend),
+            Backend::Gpu { ctx, .. } => {
+                format!("gpu ({}, {})", ctx.adapter.name, ctx.adapter.backend)
+            }
         }
     }
 
@@ -240,12 +269,21 @@ impl BatchEvaluator {
         setup: &BeatSetup<'_>,
         params: &[WingbeatParams],
     ) -> Result<Vec<Score>, EvalError> {
-        match &self.backend {
-            Backend::Cpu(p) => cpu_scores(setup, params, *p),
-            Backend::Gpu(_) => Err(EvalError::Gpu(GpuError::Unsupported(
-                "the flight-step kernels (feathers, aero, control, objective) are not built yet"
-                    .into(),
-            ))),
+        match &mut self.backend {
+            Backend::Cpu(p) => {
+                let clock = std::time::Instant::now();
+                let out = cpu_scores(setup, params, *p);
+                self.times.dispatch += clock.elapsed().as_secs_f64();
+                out
+            }
+            Backend::Gpu { ctx, flight } => {
+                if !flight.as_ref().is_some_and(|f| f.fits(setup, params.len())) {
+                    *flight = None; // free the old buffers first
+                    *flight = Some(Box::new(GpuFlight::new(ctx, setup, params.len())?));
+                }
+                let f = flight.as_mut().expect("built above");
+                Ok(f.evaluate(setup, params, &mut self.times)?)
+            }
         }
     }
 }

@@ -8,8 +8,11 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::aero::segment::NORMAL_INCIDENCE_EPS;
 use crate::flight::{RUNAWAY_POSITION, RUNAWAY_VELOCITY};
 use crate::model::{Actuation, JointKind, Model, Motion};
+use crate::wingbeat::N_ROLES;
+use crate::wingbeat::shape::{DOWNSTROKE_FRACTION_MAX, DOWNSTROKE_FRACTION_MIN};
 
 /// Most bodies (links and the massless bodies of joint sequences) a flyer may have on the GPU.
 pub const MAX_BODIES: usize = 24;
@@ -19,6 +22,32 @@ pub const MAX_NQ: usize = 40;
 pub const MAX_NV: usize = 32;
 /// Invocations per workgroup of every batch kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
+/// Most vane segments of one feather.
+pub const MAX_FEATHER_SEGMENTS: usize = 8;
+/// Most feather groups (spread rules) and overlap sets.
+pub const MAX_GROUPS: usize = 16;
+pub const MAX_SETS: usize = 16;
+/// Floats per entry of the timeline (candidate-independent values per half step): wind (3),
+/// the previous wingbeat's upstroke flag (1), 4 padding, its normalised targets n (15) and rates
+/// ṅ (15), 2 padding.
+pub const TIMELINE_STRIDE: usize = 40;
+pub const TIMELINE_WIND: usize = 0;
+pub const TIMELINE_PREV_UP: usize = 3;
+pub const TIMELINE_PREV_N: usize = 8;
+pub const TIMELINE_PREV_ND: usize = 8 + N_ROLES;
+/// Floats per candidate of the decoded wingbeat: duration T (s), d1, d2, t_b (s), steps (as
+/// f32), 3 padding, u^u (15), u^d (15), 2 padding.
+pub const BEAT_STRIDE: usize = 40;
+pub const BEAT_DURATION: usize = 0;
+pub const BEAT_D1: usize = 1;
+pub const BEAT_D2: usize = 2;
+pub const BEAT_BLEND: usize = 3;
+pub const BEAT_STEPS: usize = 4;
+pub const BEAT_UP: usize = 8;
+pub const BEAT_DOWN: usize = 8 + N_ROLES;
+/// Floats per candidate of the objective accumulator: ∫|ω|dt, max|ω|, ∫τ²u dt (left, right),
+/// max τ²u (left, right), Σ_j ∫b_j² dt, 1 padding (src/objective/terms.rs).
+pub const OBJECTIVE_STRIDE: usize = 8;
 
 /// Joint type codes (`BodyGpu::ids[1]`).
 pub const JOINT_FIXED: u32 = 0;
@@ -153,9 +182,52 @@ pub struct StepParams {
     pub integrator: u32,
     /// Time step, s.
     pub dt: f32,
-    /// Time at step 0, s.
+    /// Time at step 0, s (flight batches: relative to the current wingbeat's start t_i).
     pub t0: f32,
-    pub _pad: [f32; 2],
+    /// Candidates the buffers hold (stride of the feature-major feather state).
+    pub capacity: u32,
+    /// 1 when a previous wingbeat is blended in (flight batches).
+    pub has_prev: u32,
+}
+
+/// One feather of a flight batch (src/aero/feathers.rs `Feather`), body frame of its link.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct FeatherGpu {
+    /// Root P_0, m.
+    pub root: [f32; 3],
+    /// Shaft length L, m.
+    pub length: f32,
+    /// Feather-plane normal p.
+    pub plane_normal: [f32; 3],
+    /// Area of one vane segment w·L/n, m².
+    pub seg_area: f32,
+    /// Shaft direction e0 at fan 0.
+    pub dir0: [f32; 3],
+    /// δ = (½ − κ)·w, m.
+    pub vane_offset: f32,
+    /// p × e0.
+    pub perp0: [f32; 3],
+    /// ±1: b_t = side·(n × e).
+    pub side: f32,
+    /// Fan angle folded, (spread − folded), kinematic twist folded, (spread − folded), rad.
+    pub fan_folded: f32,
+    pub fan_delta: f32,
+    pub twist_folded: f32,
+    pub twist_delta: f32,
+    /// exp(−Δt/T_c): the first-order decay of bend and twist over one step.
+    pub decay: f32,
+    /// Twist compliances 1/k opening and closing, rad/(N·m).
+    pub twist_open: f32,
+    pub twist_closed: f32,
+    pub _pad: f32,
+    /// Bend compliance 1/k_i per segment, rad/(N·m).
+    pub seg_compliance: [f32; MAX_FEATHER_SEGMENTS],
+    /// Polar: (lift curve offset, drag curve offset, 0, 0) in the aero words (the curve block of
+    /// `shaders/aero.wgsl` `curve_eval`, written by `pack_flight::curve_words`).
+    pub polar: [u32; 4],
+    /// (first segment index, segments, α mode (0 tangent, 1 chord), 0).
+    pub ids: [u32; 4],
 }
 
 /// The WGSL constants that mirror this module, prepended to every shader.
@@ -179,7 +251,21 @@ pub fn wgsl_prelude() -> String {
          const STATUS_DIVERGED: u32 = {STATUS_DIVERGED}u;\n\
          const STATUS_INVALID: u32 = {STATUS_INVALID}u;\n\
          const RUNAWAY_POSITION: f32 = {RUNAWAY_POSITION:?};\n\
-         const RUNAWAY_VELOCITY: f32 = {RUNAWAY_VELOCITY:?};\n"
+         const RUNAWAY_VELOCITY: f32 = {RUNAWAY_VELOCITY:?};\n\
+         const MAX_FEATHER_SEGMENTS: u32 = {MAX_FEATHER_SEGMENTS}u;\n\
+         const MAX_GROUPS: u32 = {MAX_GROUPS}u;\n\
+         const MAX_SETS: u32 = {MAX_SETS}u;\n\
+         const N_ROLES: u32 = {N_ROLES}u;\n\
+         const TIMELINE_STRIDE: u32 = {TIMELINE_STRIDE}u;\n\
+         const TIMELINE_WIND: u32 = {TIMELINE_WIND}u;\n\
+         const TIMELINE_PREV_UP: u32 = {TIMELINE_PREV_UP}u;\n\
+         const TIMELINE_PREV_N: u32 = {TIMELINE_PREV_N}u;\n\
+         const TIMELINE_PREV_ND: u32 = {TIMELINE_PREV_ND}u;\n\
+         const BEAT_STRIDE: u32 = {BEAT_STRIDE}u;\n\
+         const OBJECTIVE_STRIDE: u32 = {OBJECTIVE_STRIDE}u;\n\
+         const DOWNSTROKE_FRACTION_MIN: f32 = {DOWNSTROKE_FRACTION_MIN:?};\n\
+         const DOWNSTROKE_FRACTION_MAX: f32 = {DOWNSTROKE_FRACTION_MAX:?};\n\
+         const NORMAL_INCIDENCE_EPS: f32 = {NORMAL_INCIDENCE_EPS:?};\n"
     )
 }
 

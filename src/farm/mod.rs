@@ -5,6 +5,7 @@
 pub mod evaluator;
 pub mod gpu;
 pub mod layout;
+pub mod pack_flight;
 
 pub use evaluator::{
     BackendChoice, BatchEvaluator, BeatSetup, EvalError, Precision, Score, ScoreStatus,

@@ -403,21 +403,15 @@ pub fn evaluate_wingbeat<T: Real>(
         observe(&state, runner.aero.as_ref().map(|a| &a.feather_state));
     }
     let end_trunk = trunk_of(&runner.sim.mech, &runner.kin);
-    let wind = job
-        .opts
-        .wind
-        .compile::<f64>()
-        .map_or(Vector3::zeros(), |w| w.velocity(f64_of(state.t)));
-    let ctx = FinalizeContext {
-        path: &merge.path,
-        hint: None,
-        mass: model.total_mass(),
-        gravity: model.gravity,
-        wind,
-        weights: job.weights,
-    };
-    let eval = acc.finalize(&ctx, &start_trunk, &end_trunk);
-    let energy = eval.terms.weighted(job.weights);
+    let acc: ObjectiveAccumulator<f64> = acc.cast();
+    let (eval, energy) = score_accumulated(
+        job,
+        &merge.path,
+        &acc,
+        &start_trunk,
+        &end_trunk,
+        f64_of(state.t),
+    );
     Ok(WingbeatOutcome {
         status: Status::Ok,
         terms: eval.terms,
@@ -460,4 +454,34 @@ pub fn default_params(flyer: &Flyer) -> WingbeatParams {
     p[TAIL_TWIST] = zero_at("tail_twist");
     p[TAIL_SPREAD] = 0.0;
     p
+}
+
+/// The six terms and E of a simulated wingbeat from its accumulated samples `acc`, the trunk at
+/// its start and at its end time `t1` (s), against the merging path `merge_path` (what
+/// [`evaluate_wingbeat`] and the GPU farm share).
+pub fn score_accumulated(
+    job: &WingbeatJob<'_>,
+    merge_path: &Path,
+    acc: &ObjectiveAccumulator<f64>,
+    start_trunk: &TrunkState,
+    end_trunk: &TrunkState,
+    t1: f64,
+) -> (crate::objective::Evaluation, f64) {
+    let model = &job.flyer.model;
+    let wind = job
+        .opts
+        .wind
+        .compile::<f64>()
+        .map_or(Vector3::zeros(), |w| w.velocity(t1));
+    let ctx = FinalizeContext {
+        path: merge_path,
+        hint: None,
+        mass: model.total_mass(),
+        gravity: model.gravity,
+        wind,
+        weights: job.weights,
+    };
+    let eval = acc.finalize(&ctx, start_trunk, end_trunk);
+    let energy = eval.terms.weighted(job.weights);
+    (eval, energy)
 }

@@ -168,6 +168,24 @@ impl<T: Real> Default for ObjectiveAccumulator<T> {
 }
 
 impl<T: Real> ObjectiveAccumulator<T> {
+    /// Casts the accumulated values to another scalar type.
+    pub fn cast<U: Real>(&self) -> ObjectiveAccumulator<U> {
+        let c = |x: T| -> U {
+            crate::reference::mechanism::real(
+                nalgebra::try_convert::<T, f64>(x).unwrap_or(f64::NAN),
+            )
+        };
+        ObjectiveAccumulator {
+            omega_integral: c(self.omega_integral),
+            omega_max: c(self.omega_max),
+            tau2_integral: self.tau2_integral.map(c),
+            tau2_max: self.tau2_max.map(c),
+            backward2_integral: c(self.backward2_integral),
+            feathers: self.feathers,
+            elapsed: c(self.elapsed),
+        }
+    }
+
     pub fn new() -> Self {
         Self {
             omega_integral: T::zero(),

@@ -8,24 +8,60 @@ use wgpu::util::DeviceExt;
 
 use super::context::{GpuContext, GpuError};
 use super::shaders::batch_module_source;
-use crate::farm::layout::{MAX_BODIES, MAX_NQ, MAX_NV, StepParams, WORKGROUP_SIZE, pack_model};
+use crate::farm::layout::{
+    BEAT_STRIDE, MAX_BODIES, MAX_NQ, MAX_NV, OBJECTIVE_STRIDE, STATUS_OK, StepParams,
+    TIMELINE_STRIDE, WORKGROUP_SIZE, pack_model,
+};
+use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
 use crate::reference::{Integrator, State};
 
-/// Floats per candidate written by the `probe_dynamics` kernel: q̈ (MAX_NV), then per body the
-/// world position (3) and world rotation (9, column-major).
-pub const PROBE_STRIDE: usize = MAX_NV + MAX_BODIES * 12;
+/// Floats per candidate written by the `probe_dynamics` kernel: q̈ (MAX_NV), the joint forces τ
+/// after the force stage (MAX_NV), then per body the world position (3), world rotation (9,
+/// column-major) and the external force (3) and torque (3) about its centre of mass (world).
+pub const PROBE_STRIDE: usize = 2 * MAX_NV + MAX_BODIES * 18;
 
 /// Steps of the calibration dispatch (also the cap of steps per dispatch).
 pub const CALIBRATION_STEPS: u32 = 256;
 
-/// One candidate's probe: the dynamics stage's q̈ and the kinematics stage's world poses.
+/// One candidate's probe: the dynamics stage's q̈, the force stage's joint forces and body
+/// forces, and the kinematics stage's world poses.
 #[derive(Clone, Debug)]
 pub struct Probe {
     pub qdd: Vec<f32>,
+    /// Joint forces after the force stage (damping, PD, outside forces), N·m or N.
+    pub tau: Vec<f32>,
     pub world_pos: Vec<[f32; 3]>,
     /// Column-major body → world rotation.
     pub world_rot: Vec<[f32; 9]>,
+    /// External force and torque per body (world, about the centre of mass), N and N·m.
+    pub fext: Vec<[f32; 6]>,
+}
+
+/// The device buffers of a flight batch.
+struct FlightBuffers {
+    timeline: wgpu::Buffer,
+    beats: wgpu::Buffer,
+    feather_state: wgpu::Buffer,
+    objective: wgpu::Buffer,
+    /// Half steps the timeline holds.
+    timeline_entries: usize,
+    n_segments: usize,
+    n_feathers: usize,
+}
+
+/// What a flight batch reads back per candidate.
+#[derive(Clone, Debug)]
+pub struct FlightReadback {
+    pub state: State<f32>,
+    pub status: u32,
+    /// Steps completed.
+    pub steps: u32,
+    /// The objective accumulator (src/farm/layout.rs OBJECTIVE_STRIDE).
+    pub objective: [f32; OBJECTIVE_STRIDE],
+    /// Feather bend per vane segment and twist per feather, rad.
+    pub bend: Vec<f32>,
+    pub twist: Vec<f32>,
 }
 
 /// Candidate states on the device with the pipelines that step them.
@@ -44,6 +80,7 @@ pub struct GpuBatch {
     probe: wgpu::Buffer,
     progress: wgpu::Buffer,
     staging: wgpu::Buffer,
+    flight: Option<FlightBuffers>,
     /// Most steps one dispatch may ask of an invocation on this adapter, per integrator
     /// (Euler, RK4), found by calibration.
     max_steps: [u32; 2],
@@ -77,24 +114,54 @@ fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLay
 }
 
 impl GpuBatch {
-    /// Packs `model` and allocates room for `capacity` candidates.
+    /// Packs `model` and allocates room for `capacity` candidates (skeleton batches: forces are
+    /// the uploaded joint forces minus damping).
     pub fn new(ctx: &GpuContext, model: &Model, capacity: usize) -> Result<Self, GpuError> {
+        Self::build(ctx, model, None, capacity)
+    }
+
+    /// A flight batch: the skeleton with the feathers, aerodynamics, wingbeat control and objective
+    /// stages of `pack` (its feather decay set for the time step), with a timeline of up to
+    /// `max_steps` steps.
+    pub fn new_flight(
+        ctx: &GpuContext,
+        model: &Model,
+        pack: &FlightPack,
+        capacity: usize,
+        max_steps: usize,
+    ) -> Result<Self, GpuError> {
+        Self::build(ctx, model, Some((pack, max_steps)), capacity)
+    }
+
+    fn build(
+        ctx: &GpuContext,
+        model: &Model,
+        flight: Option<(&FlightPack, usize)>,
+        capacity: usize,
+    ) -> Result<Self, GpuError> {
         let device = ctx.device.clone();
         let (header, bodies) = pack_model(model)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("wingfarm batch"),
-            source: wgpu::ShaderSource::Wgsl(batch_module_source(model)?.into()),
+            source: wgpu::ShaderSource::Wgsl(
+                batch_module_source(model, flight.map(|f| f.0))?.into(),
+            ),
         });
         let header_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("model header"),
             contents: bytemuck::bytes_of(&header),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let bodies_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("bodies"),
-            contents: bytemuck::cast_slice(&bodies),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let init = |label: &str, contents: &[u8]| {
+            let mut c = contents.to_vec();
+            c.resize(c.len().max(16), 0);
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &c,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let bodies_buf = init("bodies", bytemuck::cast_slice(&bodies));
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("step params"),
             size: std::mem::size_of::<StepParams>() as u64,
@@ -108,7 +175,32 @@ impl GpuBatch {
         let tau = storage(&device, "tau_in", capacity * MAX_NV * f);
         let probe = storage(&device, "probe", capacity * PROBE_STRIDE * f);
         let progress = storage(&device, "progress", capacity.max(1) * 4);
-        let staging_bytes = (capacity * MAX_NQ.max(PROBE_STRIDE) * f).max(16);
+        let (feathers_buf, words_buf) = match flight {
+            Some((pack, _)) => (
+                init("feathers", bytemuck::cast_slice(&pack.feathers)),
+                init("aero words", bytemuck::cast_slice(&pack.aero_words)),
+            ),
+            None => (init("feathers", &[]), init("aero words", &[])),
+        };
+        let fb = flight.map(|(pack, max_steps)| {
+            let entries = 2 * max_steps.max(CALIBRATION_STEPS as usize) + 1;
+            let (ns, nf) = (pack.n_segments, pack.n_feathers());
+            FlightBuffers {
+                timeline: storage(&device, "timeline", entries * TIMELINE_STRIDE * f),
+                beats: storage(&device, "beats", capacity * BEAT_STRIDE * f),
+                feather_state: storage(&device, "feather state", capacity * 2 * (ns + nf) * f),
+                objective: storage(&device, "objective", capacity * OBJECTIVE_STRIDE * f),
+                timeline_entries: entries,
+                n_segments: ns,
+                n_feathers: nf,
+            }
+        });
+        let per_candidate = [
+            MAX_NQ,
+            PROBE_STRIDE,
+            fb.as_ref().map_or(0, |b| 2 * (b.n_segments + b.n_feathers)),
+        ];
+        let staging_bytes = (capacity * per_candidate.iter().max().unwrap() * f).max(16);
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: staging_bytes as u64,
@@ -116,20 +208,38 @@ impl GpuBatch {
             mapped_at_creation: false,
         });
         use wgpu::BufferBindingType::{Storage, Uniform};
+        let read_only = |b| layout_entry(b, Storage { read_only: true });
+        let read_write = |b| layout_entry(b, Storage { read_only: false });
         let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("batch"),
             entries: &[
                 layout_entry(0, Uniform),
-                layout_entry(1, Storage { read_only: true }),
+                read_only(1),
                 layout_entry(2, Uniform),
-                layout_entry(3, Storage { read_only: false }),
-                layout_entry(4, Storage { read_only: false }),
-                layout_entry(5, Storage { read_only: false }),
-                layout_entry(6, Storage { read_only: true }),
-                layout_entry(7, Storage { read_only: false }),
-                layout_entry(8, Storage { read_only: false }),
+                read_write(3),
+                read_write(4),
+                read_write(5),
+                read_only(6),
+                read_write(7),
+                read_write(8),
+                read_only(9),
+                read_only(10),
+                read_only(11),
+                read_only(12),
+                read_write(13),
+                read_write(14),
             ],
         });
+        let dummy = [
+            storage(&device, "no timeline", 16),
+            storage(&device, "no beats", 16),
+            storage(&device, "no feather state", 16),
+            storage(&device, "no objective", 16),
+        ];
+        let flight_bufs = match &fb {
+            Some(b) => [&b.timeline, &b.beats, &b.feather_state, &b.objective],
+            None => [&dummy[0], &dummy[1], &dummy[2], &dummy[3]],
+        };
         let buffers = [
             &header_buf,
             &bodies_buf,
@@ -140,6 +250,12 @@ impl GpuBatch {
             &tau,
             &probe,
             &progress,
+            &feathers_buf,
+            &words_buf,
+            flight_bufs[0],
+            flight_bufs[1],
+            flight_bufs[2],
+            flight_bufs[3],
         ];
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
@@ -185,6 +301,7 @@ impl GpuBatch {
             probe,
             progress,
             staging,
+            flight: fb,
             max_steps: [CALIBRATION_STEPS; 2],
             bind_group,
             step_pipeline,
@@ -204,9 +321,19 @@ impl GpuBatch {
             q: model.neutral_q().iter().map(|&x| x as f32).collect(),
             v: vec![0.0; model.nv],
         };
+        if let Some(fb) = &self.flight {
+            // A neutral wingbeat (all parameters 0.5 of a 0.2–0.5 s beat) in still air.
+            let mut beat = vec![0.5f32; BEAT_STRIDE];
+            beat[crate::farm::layout::BEAT_DURATION] = 0.35;
+            beat[crate::farm::layout::BEAT_BLEND] = 0.0;
+            beat[crate::farm::layout::BEAT_STEPS] = CALIBRATION_STEPS as f32;
+            let timeline = vec![0f32; fb.timeline_entries * TIMELINE_STRIDE];
+            self.upload_flight(&beat, &timeline);
+        }
         for (k, integrator) in [Integrator::Euler, Integrator::Rk4].into_iter().enumerate() {
             self.upload(std::slice::from_ref(&rest), None);
-            self.dispatch_steps(1, CALIBRATION_STEPS, 0, 1e-7, 0.0, integrator);
+            self.reset_flight(1, None);
+            self.dispatch_steps(1, CALIBRATION_STEPS, 0, 1e-7, 0.0, integrator, false);
             let done = self.read_u32(&self.progress, 1)?[0];
             self.max_steps[k] = if done >= CALIBRATION_STEPS {
                 CALIBRATION_STEPS
@@ -279,6 +406,7 @@ impl GpuBatch {
         dt: f32,
         t0: f32,
         integrator: Integrator,
+        has_prev: bool,
     ) {
         self.dispatch(
             &self.step_pipeline,
@@ -289,7 +417,8 @@ impl GpuBatch {
                 integrator: integrator as u32,
                 dt,
                 t0,
-                ..StepParams::zeroed()
+                capacity: self.capacity as u32,
+                has_prev: u32::from(has_prev),
             },
         );
     }
@@ -306,27 +435,141 @@ impl GpuBatch {
         integrator: Integrator,
         steps_per_dispatch: u32,
     ) -> Result<(), GpuError> {
+        self.run_until(
+            n,
+            steps,
+            dt,
+            t0,
+            integrator,
+            steps_per_dispatch,
+            false,
+            &|_| steps,
+        )
+    }
+
+    /// [`GpuBatch::run`] where candidate c must complete `expected(c)` steps (a flight batch's
+    /// candidates stop at their own wingbeat's end), with or without a blended previous wingbeat.
+    pub fn run_until(
+        &self,
+        n: usize,
+        steps: u32,
+        dt: f32,
+        t0: f32,
+        integrator: Integrator,
+        steps_per_dispatch: u32,
+        has_prev: bool,
+        expected: &dyn Fn(usize) -> u32,
+    ) -> Result<(), GpuError> {
         let per = steps_per_dispatch
             .max(1)
             .min(self.max_steps_per_dispatch(integrator));
         let mut done = 0;
         while done < steps {
             let k = per.min(steps - done);
-            self.dispatch_steps(n, k, done, dt, t0, integrator);
+            self.dispatch_steps(n, k, done, dt, t0, integrator, has_prev);
             done += k;
         }
         let progress = self.read_u32(&self.progress, n)?;
         let status = self.read_u32(&self.status, n)?;
         for c in 0..n {
-            if status[c] == crate::farm::layout::STATUS_OK && progress[c] != steps {
+            let asked = expected(c).min(steps);
+            if status[c] == STATUS_OK && progress[c] != asked {
                 return Err(GpuError::Truncated {
                     candidate: c,
                     done: progress[c],
-                    asked: steps,
+                    asked,
                 });
             }
         }
         Ok(())
+    }
+
+    /// Half steps the flight timeline holds (0 for a skeleton batch).
+    pub fn timeline_entries(&self) -> usize {
+        self.flight.as_ref().map_or(0, |f| f.timeline_entries)
+    }
+
+    /// Uploads a flight batch's per-candidate beats (`BEAT_STRIDE` words each) and the timeline
+    /// (`TIMELINE_STRIDE` words per half step, at most [`GpuBatch::timeline_entries`]).
+    pub fn upload_flight(&self, beats: &[f32], timeline: &[f32]) {
+        let fb = self.flight.as_ref().expect("a flight batch");
+        assert!(beats.len() <= self.capacity * BEAT_STRIDE);
+        assert!(timeline.len() <= fb.timeline_entries * TIMELINE_STRIDE);
+        self.queue
+            .write_buffer(&fb.beats, 0, bytemuck::cast_slice(beats));
+        self.queue
+            .write_buffer(&fb.timeline, 0, bytemuck::cast_slice(timeline));
+    }
+
+    /// Sets the first `n` candidates' feathers to `start` (bend per segment, twist per feather;
+    /// `None`: unbent) and clears their objective accumulators. No-op for a skeleton batch.
+    pub fn reset_flight(&self, n: usize, start: Option<(&[f32], &[f32])>) {
+        let Some(fb) = &self.flight else { return };
+        let (ns, nf, cap) = (fb.n_segments, fb.n_feathers, self.capacity);
+        // Feature-major: value k of candidate c at k·capacity + c.
+        let mut words = vec![0f32; 2 * (ns + nf) * cap];
+        if let Some((bend, twist)) = start {
+            for c in 0..n {
+                for k in 0..ns {
+                    words[k * cap + c] = bend[k];
+                }
+                for j in 0..nf {
+                    words[(ns + j) * cap + c] = twist[j];
+                }
+            }
+        }
+        self.queue
+            .write_buffer(&fb.feather_state, 0, bytemuck::cast_slice(&words));
+        self.queue.write_buffer(
+            &fb.objective,
+            0,
+            bytemuck::cast_slice(&vec![0f32; n * OBJECTIVE_STRIDE]),
+        );
+    }
+
+    /// The first `n` candidates of a flight batch after a run: state (time `t` as given), status,
+    /// steps done, objective accumulator and feathers.
+    pub fn download_flight(&self, n: usize, t: f32) -> Result<Vec<FlightReadback>, GpuError> {
+        let fb = self.flight.as_ref().expect("a flight batch");
+        let (states, status) = self.download(n, t)?;
+        let progress = self.read_u32(&self.progress, n)?;
+        let obj: Vec<f32> =
+            bytemuck::cast_slice(&self.read(&fb.objective, n * OBJECTIVE_STRIDE * 4)?).to_vec();
+        let (ns, nf, cap) = (fb.n_segments, fb.n_feathers, self.capacity);
+        let fs: Vec<f32> =
+            bytemuck::cast_slice(&self.read(&fb.feather_state, (ns + nf) * cap * 4)?).to_vec();
+        Ok(states
+            .into_iter()
+            .enumerate()
+            .map(|(c, state)| FlightReadback {
+                state,
+                status: status[c],
+                steps: progress[c],
+                objective: obj[c * OBJECTIVE_STRIDE..(c + 1) * OBJECTIVE_STRIDE]
+                    .try_into()
+                    .expect("stride"),
+                bend: (0..ns).map(|k| fs[k * cap + c]).collect(),
+                twist: (0..nf).map(|j| fs[(ns + j) * cap + c]).collect(),
+            })
+            .collect())
+    }
+
+    /// The feathers' bend and twist equilibria of candidate `c` from the latest force evaluation
+    /// (after [`GpuBatch::probe`]: at the probed state).
+    pub fn feather_equilibria(&self, n: usize) -> Result<Vec<(Vec<f32>, Vec<f32>)>, GpuError> {
+        let fb = self.flight.as_ref().expect("a flight batch");
+        let (ns, nf, cap) = (fb.n_segments, fb.n_feathers, self.capacity);
+        let fs: Vec<f32> =
+            bytemuck::cast_slice(&self.read(&fb.feather_state, 2 * (ns + nf) * cap * 4)?).to_vec();
+        let base = ns + nf;
+        Ok((0..n)
+            .map(|c| {
+                (
+                    (0..ns).map(|k| fs[(base + k) * cap + c]).collect(),
+                    (0..nf).map(|j| fs[(base + ns + j) * cap + c]).collect(),
+                )
+            })
+            .collect())
     }
 
     fn read_u32(&self, src: &wgpu::Buffer, n: usize) -> Result<Vec<u32>, GpuError> {
@@ -375,13 +618,16 @@ impl GpuBatch {
         Ok((states, st))
     }
 
-    /// Runs the kinematics and dynamics stages once at the uploaded states and time `t`.
-    pub fn probe(&self, n: usize, t: f32) -> Result<Vec<Probe>, GpuError> {
+    /// Runs the kinematics, force and dynamics stages once at the uploaded states and time `t`
+    /// (flight batches: timeline entry 0, with or without the previous wingbeat).
+    pub fn probe(&self, n: usize, t: f32, has_prev: bool) -> Result<Vec<Probe>, GpuError> {
         self.dispatch(
             &self.probe_pipeline,
             StepParams {
                 n_candidates: n as u32,
                 t0: t,
+                capacity: self.capacity as u32,
+                has_prev: u32::from(has_prev),
                 ..StepParams::zeroed()
             },
         );
@@ -390,14 +636,18 @@ impl GpuBatch {
         Ok((0..n)
             .map(|c| {
                 let p = &raw[c * PROBE_STRIDE..(c + 1) * PROBE_STRIDE];
-                let body = |i: usize| &p[MAX_NV + i * 12..MAX_NV + (i + 1) * 12];
+                let body = |i: usize| &p[2 * MAX_NV + i * 18..2 * MAX_NV + (i + 1) * 18];
                 Probe {
                     qdd: p[..self.nv].to_vec(),
+                    tau: p[MAX_NV..MAX_NV + self.nv].to_vec(),
                     world_pos: (0..self.n_bodies)
                         .map(|i| body(i)[..3].try_into().unwrap())
                         .collect(),
                     world_rot: (0..self.n_bodies)
                         .map(|i| body(i)[3..12].try_into().unwrap())
+                        .collect(),
+                    fext: (0..self.n_bodies)
+                        .map(|i| body(i)[12..18].try_into().unwrap())
                         .collect(),
                 }
             })

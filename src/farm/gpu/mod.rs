@@ -3,8 +3,10 @@
 
 pub mod batch;
 pub mod context;
+pub mod flight;
 pub mod schedule;
 pub mod shaders;
 
 pub use batch::GpuBatch;
 pub use context::{AdapterSummary, GpuContext, GpuError, list_adapters};
+pub use flight::{BatchTimes, GpuFlight};

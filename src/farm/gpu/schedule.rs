@@ -13,7 +13,10 @@ use std::fmt::Write;
 use crate::farm::layout::{
     JOINT_FIXED, JOINT_FREE, JOINT_PLANAR, JOINT_PRISMATIC, JOINT_REVOLUTE, LayoutError, pack_model,
 };
+use crate::farm::pack_flight::FlightPack;
 use crate::model::{Actuation, JointKind, Model};
+use crate::wingbeat::N_ROLES;
+use crate::wingbeat::targets::ROLE_FOREARM_TWISTS;
 
 struct BodyArgs {
     i: usize,
@@ -49,8 +52,9 @@ fn body_args(model: &Model) -> Vec<BodyArgs> {
 }
 
 /// The generated WGSL of `model`'s schedule: the model's bodies as constants and the per-body
-/// stage calls.
-pub fn schedule_source(model: &Model) -> Result<String, LayoutError> {
+/// stage calls; with `flight`, also the feather-group, overlap-set and role calls of a flight
+/// batch (else its hooks are empty).
+pub fn schedule_source(model: &Model, flight: Option<&FlightPack>) -> Result<String, LayoutError> {
     let (_, packed) = pack_model(model)?;
     let bodies = body_args(model);
     let (nq, nv) = (model.nq, model.nv);
@@ -85,11 +89,23 @@ pub fn schedule_source(model: &Model) -> Result<String, LayoutError> {
     }
     line!("}}");
 
-    line!("fn forces() {{");
+    line!("fn forces(t: f32, h: u32) {{");
     for b in &bodies {
         line!("    forces_body({}u, {}u, {}u);", b.i, b.vi, b.nv);
     }
+    if flight.is_some() {
+        line!("    flight_forces(t, h);");
+    }
     line!("}}");
+    match flight {
+        Some(pack) => flight_schedule(w, pack),
+        None => {
+            line!("fn load_flight() {{}}");
+            line!("fn store_flight() {{}}");
+            line!("fn candidate_finished(step: u32) -> bool {{ return false; }}");
+            line!("fn after_step(t: f32, h: u32, dt: f32) {{}}");
+        }
+    }
 
     line!("fn dynamics() {{");
     for b in &bodies {
@@ -220,4 +236,141 @@ pub fn schedule_source(model: &Model) -> Result<String, LayoutError> {
     line!("    return bad;");
     line!("}}");
     Ok(s)
+}
+
+/// A WGSL float literal (finite: an unbounded torque becomes f32::MAX).
+fn lit(x: f64) -> String {
+    let x = x as f32;
+    format!(
+        "{:?}",
+        if x.is_finite() {
+            x
+        } else {
+            f32::MAX.copysign(x)
+        }
+    )
+}
+
+/// The flight batch's generated part: constants, the beat load, spread fractions, feather-group
+/// and set calls, role PD calls, the force stage additions and the after-step sampling.
+fn flight_schedule(w: &mut String, pack: &FlightPack) {
+    macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
+    let (fold_k, fold_toward, elbow_flip, wrist_flip) = pack.wingbeat_constants();
+    line!("const N_FEATHERS: u32 = {}u;", pack.n_feathers());
+    line!("const N_SEGMENTS: u32 = {}u;", pack.n_segments);
+    line!("const HALF_RHO: f32 = {};", lit(pack.half_rho));
+    line!("const FOLD_K: f32 = {};", lit(fold_k));
+    line!("const FOLD_TOWARD: f32 = {};", lit(fold_toward));
+    line!("const ELBOW_FLIP: bool = {elbow_flip};");
+    line!("const WRIST_FLIP: bool = {wrist_flip};");
+
+    line!("fn load_flight() {{");
+    line!("    let o = cand * BEAT_STRIDE;");
+    line!("    beat_duration = beats[o];");
+    line!("    beat_d1 = beats[o + 1u];");
+    line!("    beat_d2 = beats[o + 2u];");
+    line!("    beat_blend = beats[o + 3u];");
+    line!("    beat_steps = u32(beats[o + 4u]);");
+    for r in 0..N_ROLES {
+        line!("    beat_up[{r}] = beats[o + {}u];", 8 + r);
+        line!("    beat_down[{r}] = beats[o + {}u];", 8 + N_ROLES + r);
+    }
+    line!("    load_objective();");
+    line!("}}");
+    line!("fn store_flight() {{ store_objective(); }}");
+    line!("fn candidate_finished(step: u32) -> bool {{ return step >= beat_steps; }}");
+
+    line!("fn feather_spread() {{");
+    for g in &pack.groups {
+        let mut e = lit(g.spread_offset);
+        for &(qi, c) in &g.spread_terms {
+            e.push_str(&format!(" + {} * q[{qi}]", lit(c)));
+        }
+        line!("    spread[{}] = {e};", g.group);
+    }
+    line!("}}");
+
+    line!("fn wind_at(h: u32) -> vec3<f32> {{");
+    line!("    let o = h * TIMELINE_STRIDE + TIMELINE_WIND;");
+    line!("    return vec3<f32>(timeline[o], timeline[o + 1u], timeline[o + 2u]);");
+    line!("}}");
+
+    line!("fn control_targets(t: f32, h: u32) {{");
+    line!("    current_targets(t);");
+    line!("    if (params.has_prev == 1u) {{");
+    line!("        let w = blend_weight(t);");
+    for r in 0..N_ROLES {
+        line!("        blend_role({r}u, w.x, w.y, h);");
+    }
+    line!("    }}");
+    line!("}}");
+
+    let pd = |r: usize| {
+        let j = &pack.roles[r];
+        format!(
+            "pd_role({r}u, {}u, {}u, {}, {}, {}, {}, {})",
+            j.q_index,
+            j.v_index,
+            lit(j.kp),
+            lit(j.kd),
+            lit(j.lo),
+            lit(j.hi),
+            lit(j.torque_limit)
+        )
+    };
+
+    line!("fn flight_forces(t: f32, h: u32) {{");
+    line!("    wind_now = wind_at(h);");
+    line!("    feather_spread();");
+    for g in &pack.groups {
+        line!(
+            "    feather_frames_group({}u, {}u, {}u, {}u, {}u);",
+            g.body,
+            g.set,
+            g.group,
+            g.first,
+            g.last
+        );
+    }
+    for (s, &(inv_area, several)) in pack.sets.iter().enumerate() {
+        line!("    set_overlap({s}u, {}, {several});", lit(inv_area));
+    }
+    for g in &pack.groups {
+        line!(
+            "    feather_aero_group({}u, {}u, {}u, {}u, {}u, {}u);",
+            g.body,
+            g.set,
+            g.group,
+            g.first,
+            g.last,
+            g.segments
+        );
+    }
+    line!("    control_targets(t, h);");
+    for r in 0..N_ROLES {
+        line!("    tau[{}] += {};", pack.roles[r].v_index, pd(r));
+    }
+    line!("}}");
+
+    line!("fn after_step(t: f32, h: u32, dt: f32) {{");
+    line!("    feathers_update();");
+    line!("    kinematics();");
+    line!("    wind_now = wind_at(h);");
+    line!("    feather_spread();");
+    line!("    control_targets(t, h);");
+    line!("    let tau_l = {};", pd(ROLE_FOREARM_TWISTS[0]));
+    line!("    let tau_r = {};", pd(ROLE_FOREARM_TWISTS[1]));
+    line!("    var b2 = 0.0;");
+    for g in &pack.groups {
+        line!(
+            "    b2 += backward_speeds_group({}u, {}u, {}u, {}u, {}u);",
+            g.body,
+            g.group,
+            g.first,
+            g.last,
+            g.segments
+        );
+    }
+    line!("    objective_update(dt, vec2<f32>(tau_l, tau_r), is_upstroke(t, h), b2);");
+    line!("}}");
 }

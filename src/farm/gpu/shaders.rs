@@ -4,6 +4,7 @@
 
 use super::schedule::schedule_source;
 use crate::farm::layout::wgsl_prelude;
+use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
 
 /// The stage files, in the order they are concatenated.
@@ -19,14 +20,32 @@ pub const STAGES: [(&str, &str); 6] = [
     ("step", include_str!("../../../shaders/step.wgsl")),
 ];
 
-/// The whole WGSL source of the batch module for `model`: prelude, stage files, generated schedule.
-pub fn batch_module_source(model: &Model) -> Result<String, crate::farm::layout::LayoutError> {
+/// The stage files a flight batch adds (after the common ones, before `step`).
+pub const FLIGHT_STAGES: [(&str, &str); 4] = [
+    ("aero", include_str!("../../../shaders/aero.wgsl")),
+    ("feathers", include_str!("../../../shaders/feathers.wgsl")),
+    ("control", include_str!("../../../shaders/control.wgsl")),
+    ("objective", include_str!("../../../shaders/objective.wgsl")),
+];
+
+/// The whole WGSL source of the batch module for `model`: prelude, stage files, generated
+/// schedule; with `flight`, the flight stages too.
+pub fn batch_module_source(
+    model: &Model,
+    flight: Option<&FlightPack>,
+) -> Result<String, crate::farm::layout::LayoutError> {
     let mut s = wgsl_prelude();
-    for (name, src) in STAGES {
+    let (common, step) = STAGES.split_at(STAGES.len() - 1);
+    let flight_stages: &[(&str, &str)] = if flight.is_some() {
+        &FLIGHT_STAGES
+    } else {
+        &[]
+    };
+    for (name, src) in common.iter().chain(flight_stages).chain(step) {
         s.push_str(&format!("\n// ---- shaders/{name}.wgsl ----\n"));
         s.push_str(src);
     }
     s.push_str("\n// ---- schedule (generated) ----\n");
-    s.push_str(&schedule_source(model)?);
+    s.push_str(&schedule_source(model, flight)?);
     Ok(s)
 }
