@@ -5,7 +5,8 @@
 //! force models [`aero`] (quasi-steady aerodynamics, feathers) and [`control`] (PD toward the
 //! [`wingbeat`] targets), scored by the [`objective`]; [`farm`] runs many candidates on a GPU;
 //! [`flight`] simulates and scores one wingbeat (kinematics → feathers → aero → control →
-//! dynamics → integrate → objective); [`export`] writes CSV and MJCF.
+//! dynamics → integrate → objective); [`optimize`] searches the wingbeat parameters; [`export`]
+//! writes CSV and MJCF.
 
 pub mod aero;
 pub mod control;
@@ -14,6 +15,7 @@ pub mod farm;
 pub mod flight;
 pub mod model;
 pub mod objective;
+pub mod optimize;
 pub mod reference;
 pub mod scene;
 pub mod wingbeat;
