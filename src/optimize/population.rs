@@ -4,25 +4,26 @@
 //! Generation 0 evaluates x₀ and N − 1 points x₀ + s₀·z (z ~ N(0, I), s₀ = `init_spread`), folded
 //! into [0, 1]. Every later generation is one batch of N evaluations:
 //!
-//! 1. **Proposal.** With C = Q Λ Qᵀ (eigen-decomposition, `nalgebra`) and A = Q Λ^½:
-//!    y_i = fold(x_i + σ A z_i), z_i ~ N(0, I). `fold` reflects at 0 and 1
-//!    (v ↦ v mod 2, then 2 − v above 1), which keeps the proposal symmetric, so the Metropolis test
-//!    stays exact, and never touches C (C is learned from positions, not from folded steps).
+//! 1. **Proposal.** With the shape C = Q Λ Qᵀ (eigen-decomposition, `nalgebra`), A = Q Λ^½ and
+//!    the global scale σ: y_i = fold(x_i + σ z̃_i), z̃_i = A z_i, z_i ~ N(0, I). `fold` reflects
+//!    at 0 and 1 (v ↦ v mod 2, then 2 − v above 1), which keeps the proposal symmetric, so the
+//!    Metropolis test stays exact; C learns from the unfolded z̃, so the bounds never distort it.
 //! 2. **Metropolis.** y_i replaces x_i with probability min(1, exp(−(E(y_i) − E(x_i))/T));
 //!    an infinite E(y_i) is never accepted, a finite one always replaces an infinite E(x_i).
 //! 3. **Step size.** With a the acceptance rate and a* = `target_acceptance` (0.234, optimal for
-//!    random-walk Metropolis): σ ← σ · exp(η (a − a*)), η = `step_adaptation`; σ₀ = 2.38/√d
-//!    (Roberts–Rosenthal: the optimal random-walk scale for a proposal shaped like the target).
-//! 4. **Cooling.** Adaptive (default): the next β′ = β + Δβ takes the largest Δβ whose
+//!    random-walk Metropolis; near T = 0 this is the 1/5 success rule of evolution strategies):
+//!    σ ← σ · exp(η (a − a*)), η = `step_adaptation`; σ₀ = `init_spread`.
+//! 4. **Shape (CMA-ES rank-μ update).** From the μ accepted steps:
+//!    C ← (1 − c) C + (c/μ) Σ_accepted z̃ z̃ᵀ, c = min(1/2, r · 2μ/((d + 2)² + μ)) with
+//!    r = `covariance_rate` (r = 1: the CMA-ES rank-μ rate), then C ← d · C / tr C so σ alone
+//!    carries the scale; C₀ = I. Accepted steps are longer along valleys than across them, so C
+//!    learns scales and correlations of the landscape.
+//! 5. **Cooling.** Adaptive (default): the next β′ = β + Δβ takes the largest Δβ whose
 //!    incremental weights w_i = exp(−Δβ (E_i − E_min)) keep the effective sample size
 //!    ESS = (Σw)²/Σw² ≥ `ess_fraction` · N_finite, with T′ ≥ `fastest_cooling` · T (bisection on
 //!    Δβ). Geometric: T′ = `cooling` · T. Infinite E_i get w_i = 0.
-//! 5. **Covariance (CMA-ES rank-μ style).** With normalised weights w̄ and weighted mean
-//!    μ = Σ w̄_i x_i: C ← (1 − c) C + c Σ w̄_i (x_i − μ)(x_i − μ)ᵀ, c = `covariance_rate`;
-//!    C₀ = s₀² I. At equilibrium the population samples exp(−βE), whose covariance is the shape
-//!    (valley direction, scales, correlations) a random-walk proposal should have; σ supplies
-//!    the scale.
-//! 6. **Resampling.** Systematic resampling of N members by w̄ (the population-annealing step),
+//! 6. **Resampling.** Systematic resampling of N members by the normalised w̄ of step 5 (the
+//!    population-annealing step),
 //!    then **elitism**: the best point of this run replaces the worst member if it was lost.
 //!
 //! **Stopping** (checked between generations, in this order): the interrupt flag, best ≤
@@ -68,7 +69,7 @@ pub struct AnnealSettings {
     pub max_evaluations: usize,
     /// Generation limit, initial populations included (≥ 1). Default 1000.
     pub max_generations: usize,
-    /// Standard deviation of the initial population around x₀, and √ of the initial covariance
+    /// Standard deviation of the initial population around x₀, and the initial proposal scale σ₀
     /// (parameter units, [0, 1] scale; in (0, 1]). Default 0.1.
     pub init_spread: f64,
     /// Initial temperature T₀ (objective units). Unset: the standard deviation of the finite
@@ -95,8 +96,8 @@ pub struct AnnealSettings {
     /// Relative improvement of the run's best below which a generation does not count as
     /// improving (≥ 0). Default 1e-9.
     pub stall_tolerance: f64,
-    /// Mean proposal standard deviation (parameter units) below which the run counts as stalled
-    /// (≥ 0). Default 1e-12.
+    /// Proposal scale σ (the mean standard deviation per parameter, parameter units) below which
+    /// the run counts as stalled (≥ 0). Default 1e-12.
     pub min_step: f64,
     /// IPOP restarts allowed after a stall (0: none). Default 0: the bird's budget fits one run.
     pub restarts: usize,
@@ -569,4 +570,22 @@ fn normal(rng: &mut StdRng) -> f64 {
     let u1 = 1.0 - rng.random::<f64>();
     let u2: f64 = rng.random();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fold;
+
+    #[test]
+    fn fold_reflects_into_the_unit_interval() {
+        for (v, want) in [
+            (-0.2, 0.2),
+            (1.3, 0.7),
+            (2.5, 0.5),
+            (-1.25, 0.75),
+            (0.4, 0.4),
+        ] {
+            assert!((fold(v) - want).abs() < 1e-12, "fold({v}) = {}", fold(v));
+        }
+    }
 }

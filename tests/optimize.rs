@@ -1,0 +1,476 @@
+//! The optimizer on cheap CPU objectives: convergence, elitism, bounds, determinism, containment
+//! of failed candidates, budget, interrupt, settings validation and the paper baseline's schedule.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use wingfarm::optimize::test_functions::{TestFunction, TestObjective};
+use wingfarm::optimize::{
+    AnnealSettings, BatchObjective, GenerationReport, Method, OptimizeError, OptimizeResult,
+    OptimizeSettings, PaperSettings, StopReason, paper_annealing, population_annealing, run,
+};
+
+fn anneal(
+    obj: &mut dyn BatchObjective,
+    x0: &[f64],
+    settings: &AnnealSettings,
+    seed: u64,
+) -> OptimizeResult {
+    population_annealing(obj, x0, settings, seed, None, &mut |_| {}).expect("run")
+}
+
+fn small(max_evaluations: usize) -> AnnealSettings {
+    AnnealSettings {
+        population: 16,
+        max_evaluations,
+        init_spread: 0.2,
+        ..Default::default()
+    }
+}
+
+/// Wraps an objective and records every row it is asked to evaluate.
+struct Logged<O> {
+    inner: O,
+    seen: Vec<Vec<f64>>,
+}
+
+impl<O: BatchObjective> BatchObjective for Logged<O> {
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+    fn evaluate(&mut self, xs: &[Vec<f64>]) -> Result<Vec<f64>, OptimizeError> {
+        self.seen.extend_from_slice(xs);
+        self.inner.evaluate(xs)
+    }
+}
+
+/// A sphere centred at 0.3 (unit coordinates) that fails (INFINITY) wherever x₀ > 0.5.
+struct HalfFailing;
+
+impl BatchObjective for HalfFailing {
+    fn dim(&self) -> usize {
+        5
+    }
+    fn evaluate(&mut self, xs: &[Vec<f64>]) -> Result<Vec<f64>, OptimizeError> {
+        Ok(xs
+            .iter()
+            .map(|x| match x[0] > 0.5 {
+                true => f64::INFINITY,
+                false => x.iter().map(|v| (v - 0.3).powi(2)).sum(),
+            })
+            .collect())
+    }
+}
+
+fn no_nan(r: &OptimizeResult) {
+    assert!(!r.best_value.is_nan() && r.best.iter().all(|v| v.is_finite()));
+    for g in &r.history {
+        let values = [
+            g.best_value,
+            g.generation_best,
+            g.temperature,
+            g.acceptance_rate,
+            g.step_scale,
+        ];
+        assert!(values.iter().all(|v| !v.is_nan()), "NaN in {g:?}");
+    }
+}
+
+#[test]
+fn converges_on_a_5d_sphere() {
+    let mut obj = TestObjective {
+        function: TestFunction::Sphere,
+        dim: 5,
+    };
+    let r = anneal(&mut obj, &[0.9; 5], &small(3000), 1);
+    assert!(
+        r.best_value < 1e-8,
+        "best {:e} after {}",
+        r.best_value,
+        r.evaluations
+    );
+    assert!(r.best.iter().all(|v| (v - 0.5).abs() < 1e-4));
+}
+
+#[test]
+fn converges_on_a_5d_rosenbrock() {
+    let mut obj = TestObjective {
+        function: TestFunction::Rosenbrock,
+        dim: 5,
+    };
+    let settings = AnnealSettings {
+        target: Some(1e-8),
+        ..small(30_000)
+    };
+    let r = anneal(&mut obj, &[0.9; 5], &settings, 1);
+    assert_eq!(
+        r.stopped,
+        StopReason::Target,
+        "best {:e} after {}",
+        r.best_value,
+        r.evaluations
+    );
+    assert!(
+        r.best.iter().all(|v| (v - 0.4).abs() < 1e-3),
+        "{:?}",
+        r.best
+    );
+}
+
+#[test]
+fn the_best_value_never_increases_and_matches_the_batches() {
+    let mut obj = TestObjective {
+        function: TestFunction::Rastrigin,
+        dim: 5,
+    };
+    let r = anneal(&mut obj, &[0.8; 5], &small(2000), 3);
+    let mut lowest = f64::INFINITY;
+    for g in &r.history {
+        lowest = lowest.min(g.generation_best);
+        assert_eq!(g.best_value, lowest, "generation {}", g.generation);
+    }
+    assert_eq!(r.best_value, lowest);
+    assert_eq!(r.top.len(), 4);
+    assert!(
+        r.top
+            .windows(2)
+            .all(|p| p[0].1 <= p[1].1 && p[0].0 != p[1].0)
+    );
+    assert_eq!((&r.top[0].0, r.top[0].1), (&r.best, r.best_value));
+}
+
+#[test]
+fn every_evaluated_point_lies_in_the_unit_box() {
+    // A start in a corner and a wide spread make many proposals cross the bounds.
+    let x0 = [0.99, 0.01, 0.99, 0.01, 0.5];
+    let settings = AnnealSettings {
+        init_spread: 0.8,
+        ..small(1500)
+    };
+    let mut obj = Logged {
+        inner: TestObjective {
+            function: TestFunction::Sphere,
+            dim: 5,
+        },
+        seen: vec![],
+    };
+    let r = anneal(&mut obj, &x0, &settings, 5);
+    assert_eq!(obj.seen.len(), r.evaluations);
+    assert!(obj.seen.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
+
+    let paper = PaperSettings {
+        iterations: 500,
+        step: 0.5,
+        ..Default::default()
+    };
+    let mut obj = Logged {
+        inner: TestObjective {
+            function: TestFunction::Sphere,
+            dim: 5,
+        },
+        seen: vec![],
+    };
+    paper_annealing(&mut obj, &x0, &paper, 5, None, &mut |_| {}).unwrap();
+    assert_eq!(obj.seen.len(), 501);
+    assert!(obj.seen.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_result() {
+    let mut obj = TestObjective {
+        function: TestFunction::Rosenbrock,
+        dim: 6,
+    };
+    let a = anneal(&mut obj, &[0.7; 6], &small(2000), 11);
+    let b = anneal(&mut obj, &[0.7; 6], &small(2000), 11);
+    let c = anneal(&mut obj, &[0.7; 6], &small(2000), 12);
+    assert_eq!(a, b);
+    assert_ne!(a.history, c.history);
+    let paper = PaperSettings::default();
+    let p = |seed| paper_annealing(&mut obj.clone(), &[0.7; 6], &paper, seed, None, &mut |_| {});
+    assert_eq!(p(11).unwrap(), p(11).unwrap());
+}
+
+#[test]
+fn failed_candidates_never_enter_the_population_or_the_result() {
+    let r = anneal(&mut HalfFailing, &[0.45; 5], &small(3000), 2);
+    no_nan(&r);
+    assert!(r.best_value < 1e-8, "best {:e}", r.best_value);
+    assert!(r.top.iter().all(|(x, e)| e.is_finite() && x[0] <= 0.5));
+    // Some proposals did fail, and no generation was all-failed.
+    assert!(r.history.iter().any(|g| g.acceptance_rate < 1.0));
+    assert!(r.history.iter().all(|g| g.generation_best.is_finite()));
+
+    let paper = PaperSettings {
+        iterations: 2000,
+        step: 0.2,
+        ..Default::default()
+    };
+    let r = paper_annealing(&mut HalfFailing, &[0.45; 5], &paper, 2, None, &mut |_| {}).unwrap();
+    no_nan(&r);
+    assert!(r.best_value < 0.05 && r.best[0] <= 0.5);
+}
+
+#[test]
+fn a_run_where_every_candidate_fails_ends_stalled_with_the_start_point() {
+    struct Fails;
+    impl BatchObjective for Fails {
+        fn dim(&self) -> usize {
+            3
+        }
+        fn evaluate(&mut self, xs: &[Vec<f64>]) -> Result<Vec<f64>, OptimizeError> {
+            Ok(vec![f64::NAN; xs.len()])
+        }
+    }
+    let r = anneal(&mut Fails, &[0.5; 3], &small(5000), 1);
+    no_nan(&r);
+    assert_eq!(r.stopped, StopReason::Stalled);
+    assert_eq!(
+        (r.best.as_slice(), r.best_value),
+        ([0.5; 3].as_slice(), f64::INFINITY)
+    );
+    assert!(r.top.is_empty());
+    assert!(r.evaluations < 5000);
+}
+
+#[test]
+fn the_budget_is_never_exceeded() {
+    let mut obj = TestObjective {
+        function: TestFunction::Rastrigin,
+        dim: 8,
+    };
+    // 1000 is not a multiple of 64: the last batch is cut.
+    let settings = AnnealSettings {
+        population: 64,
+        max_evaluations: 1000,
+        ..Default::default()
+    };
+    let r = anneal(&mut obj, &[0.3; 8], &settings, 4);
+    assert_eq!(r.stopped, StopReason::Budget);
+    assert_eq!(r.evaluations, 1000);
+    assert_eq!(r.history.last().unwrap().evaluations, 1000);
+    assert_eq!(r.generations, r.history.len());
+}
+
+#[test]
+fn restarts_grow_the_population() {
+    let mut obj = TestObjective {
+        function: TestFunction::Rastrigin,
+        dim: 4,
+    };
+    let settings = AnnealSettings {
+        population: 8,
+        max_evaluations: 20_000,
+        stall_generations: 10,
+        restarts: 2,
+        ..Default::default()
+    };
+    let r = anneal(&mut obj, &[0.9; 4], &settings, 1);
+    let firsts: Vec<&GenerationReport> = (0..=2)
+        .filter_map(|k| r.history.iter().find(|g| g.restart == k))
+        .collect();
+    assert_eq!(firsts.len(), 3, "three runs");
+    for (k, g) in firsts.iter().enumerate() {
+        let before = r
+            .history
+            .get(g.generation.wrapping_sub(1))
+            .map_or(0, |p| p.evaluations);
+        assert_eq!(
+            g.evaluations - before,
+            8 << k,
+            "initial population of restart {k}"
+        );
+    }
+    assert_eq!(r.stopped, StopReason::Stalled);
+}
+
+#[test]
+fn the_interrupt_flag_ends_the_run_with_the_best_so_far() {
+    let stop = AtomicBool::new(false);
+    let mut obj = TestObjective {
+        function: TestFunction::Sphere,
+        dim: 5,
+    };
+    let mut on_generation = |g: &GenerationReport| {
+        if g.generation == 3 {
+            stop.store(true, Ordering::Relaxed);
+        }
+    };
+    let r = population_annealing(
+        &mut obj,
+        &[0.9; 5],
+        &small(3000),
+        1,
+        Some(&stop),
+        &mut on_generation,
+    )
+    .unwrap();
+    assert_eq!(r.stopped, StopReason::Interrupted);
+    assert_eq!(r.history.len(), 4);
+    assert_eq!(r.evaluations, 4 * 16);
+    assert!(r.best_value.is_finite());
+}
+
+#[test]
+fn settings_errors_name_the_field() {
+    let bad = |s: AnnealSettings| s.validate().unwrap_err();
+    assert!(
+        bad(AnnealSettings {
+            population: 1,
+            ..Default::default()
+        })
+        .contains("population")
+    );
+    assert!(
+        bad(AnnealSettings {
+            ess_fraction: 1.5,
+            ..Default::default()
+        })
+        .contains("ess_fraction")
+    );
+    assert!(
+        bad(AnnealSettings {
+            max_evaluations: 10,
+            ..Default::default()
+        })
+        .contains("max_evaluations")
+    );
+    assert!(
+        bad(AnnealSettings {
+            init_spread: f64::NAN,
+            ..Default::default()
+        })
+        .contains("init_spread")
+    );
+    assert!(
+        bad(AnnealSettings {
+            restart_growth: 0.5,
+            ..Default::default()
+        })
+        .contains("restart_growth")
+    );
+    let bad = |s: PaperSettings| s.validate().unwrap_err();
+    assert!(
+        bad(PaperSettings {
+            cooling_interval: 0,
+            ..Default::default()
+        })
+        .contains("cooling_interval")
+    );
+    assert!(
+        bad(PaperSettings {
+            step: 0.0,
+            ..Default::default()
+        })
+        .contains("step")
+    );
+    assert!(
+        AnnealSettings::default().validate().is_ok() && PaperSettings::default().validate().is_ok()
+    );
+
+    let mut obj = TestObjective {
+        function: TestFunction::Sphere,
+        dim: 3,
+    };
+    let settings = AnnealSettings {
+        cooling: 0.0,
+        ..Default::default()
+    };
+    match population_annealing(&mut obj, &[0.5; 3], &settings, 1, None, &mut |_| {}) {
+        Err(OptimizeError::Settings(m)) => assert!(m.contains("cooling"), "{m}"),
+        other => panic!("expected a settings error, got {other:?}"),
+    }
+    match population_annealing(
+        &mut obj,
+        &[0.5; 4],
+        &AnnealSettings::default(),
+        1,
+        None,
+        &mut |_| {},
+    ) {
+        Err(OptimizeError::Start(m)) => assert!(m.contains("4 values"), "{m}"),
+        other => panic!("expected a start error, got {other:?}"),
+    }
+}
+
+#[test]
+fn settings_read_from_an_optimize_table() {
+    let s: OptimizeSettings = toml::from_str(
+        "method = \"paper\"\n[paper]\niterations = 10\n[population]\npopulation = 128\nschedule = \"geometric\"\n",
+    )
+    .unwrap();
+    assert_eq!(s.method, Method::Paper);
+    assert_eq!(s.paper.iterations, 10);
+    assert_eq!(s.paper.cooling, PaperSettings::default().cooling);
+    assert_eq!(s.population.population, 128);
+    assert!(toml::from_str::<OptimizeSettings>("[population]\npopulaton = 3\n").is_err());
+    let s = OptimizeSettings {
+        paper: PaperSettings {
+            keep: 0,
+            ..Default::default()
+        },
+        ..s
+    };
+    assert!(s.validate().unwrap_err().contains("paper.keep"));
+
+    // The dispatcher runs the selected method: the paper's run costs iterations + 1 evaluations.
+    let s = OptimizeSettings {
+        paper: PaperSettings {
+            iterations: 10,
+            ..Default::default()
+        },
+        ..s
+    };
+    let mut obj = TestObjective {
+        function: TestFunction::Sphere,
+        dim: 3,
+    };
+    assert_eq!(
+        run(&mut obj, &[0.5; 3], &s, 1, None, &mut |_| {})
+            .unwrap()
+            .evaluations,
+        11
+    );
+}
+
+#[test]
+fn the_paper_baseline_runs_its_iterations_and_cools_every_interval() {
+    let settings = PaperSettings {
+        iterations: 350,
+        initial_temperature: Some(2.0),
+        cooling: 0.9,
+        cooling_interval: 100,
+        ..Default::default()
+    };
+    let mut obj = Logged {
+        inner: TestObjective {
+            function: TestFunction::Rosenbrock,
+            dim: 4,
+        },
+        seen: vec![],
+    };
+    let r = paper_annealing(&mut obj, &[0.2; 4], &settings, 9, None, &mut |_| {}).unwrap();
+    assert_eq!(
+        (r.evaluations, r.generations, r.history.len()),
+        (351, 350, 350)
+    );
+    assert_eq!(r.stopped, StopReason::Generations);
+    for (k, g) in (1..).zip(&r.history) {
+        assert_eq!(g.generation, k);
+        let want = 2.0 * 0.9f64.powi(((k - 1) / 100) as i32);
+        assert!(
+            (g.temperature - want).abs() < 1e-12,
+            "iteration {k}: T = {}",
+            g.temperature
+        );
+    }
+    // Each proposal differs from the point it came from in at most one parameter.
+    let differing = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(u, v)| u != v).count();
+    let mut current = obj.seen[0].clone();
+    for (y, g) in obj.seen[1..].iter().zip(&r.history) {
+        assert!(differing(&current, y) <= 1);
+        if g.acceptance_rate == 1.0 {
+            current = y.clone();
+        }
+    }
+    assert!(r.best_value < TestFunction::Rosenbrock.at_unit(&[0.2; 4]));
+}
