@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde_json::json;
+use wingfarm::export::atomic::AtomicFile;
 use wingfarm::export::csv::TrajectoryWriter;
 use wingfarm::flight::{RunOptions, Status, WingbeatJob, WingbeatOutcome, evaluate_wingbeat};
 use wingfarm::reference::{Integrator, State};
@@ -16,7 +17,6 @@ use wingfarm::scene::{Flight, load_flight, load_params};
 use wingfarm::wingbeat::WingbeatParams;
 
 use super::CliError;
-use super::output::AtomicFile;
 
 /// Arguments of `evaluate`.
 #[derive(clap::Args, Debug)]

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use wingfarm::export::atomic::write_atomic;
 
-use super::output::write_atomic;
 use super::{CliError, load_scene};
 
 /// Export formats.

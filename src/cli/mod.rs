@@ -8,7 +8,6 @@ mod adapters;
 mod check;
 mod evaluate;
 mod export;
-mod output;
 mod params;
 mod simulate;
 mod state_file;

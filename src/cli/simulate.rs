@@ -13,6 +13,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use wingfarm::export::atomic::AtomicFile;
 use wingfarm::export::csv::TrajectoryWriter;
 use wingfarm::flight::{Beats, RunOptions, Runner};
 use wingfarm::model::Model;
@@ -20,7 +21,6 @@ use wingfarm::reference::integrate::set_prescribed;
 use wingfarm::reference::{Integrator, State, random_state};
 use wingfarm::scene::{Flight, Flyer, load_params};
 
-use super::output::AtomicFile;
 use super::state_file;
 use super::{CliError, load_flyer};
 

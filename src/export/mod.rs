@@ -1,4 +1,5 @@
-//! Exporters: trajectory CSV, MJCF.
+//! Exporters: trajectory CSV, MJCF; files written atomically.
 
+pub mod atomic;
 pub mod csv;
 pub mod mjcf;
