@@ -1,5 +1,14 @@
-//! Exporters: trajectory CSV, MJCF; files written atomically.
+//! Exporters: trajectory CSV, MJCF; the output files of a synthesized flight (CSV, glTF, PNG
+//! plots); files written atomically.
 
 pub mod atomic;
 pub mod csv;
+pub mod flight_csv;
+pub mod gltf;
 pub mod mjcf;
+pub mod outputs;
+pub mod plots;
+pub mod record;
+
+pub use outputs::{ExportError, OutputOptions, write_flight_outputs, write_flight_outputs_with};
+pub use record::{FlightRecord, FlightSample, WingbeatSummary};
