@@ -5,7 +5,8 @@
 //! force models [`aero`] (quasi-steady aerodynamics, feathers) and [`control`] (PD toward the
 //! [`wingbeat`] targets), scored by the [`objective`]; [`farm`] runs many candidates on a GPU;
 //! [`flight`] simulates and scores one wingbeat (kinematics → feathers → aero → control →
-//! dynamics → integrate → objective); [`export`] writes CSV and MJCF.
+//! dynamics → integrate → objective); [`export`] writes CSV and MJCF, and a flight's CSV, glTF
+//! animation and PNG plots.
 
 pub mod aero;
 pub mod control;
