@@ -6,7 +6,7 @@
 //! [`wingbeat`] targets), scored by the [`objective`]; [`farm`] runs many candidates on a GPU;
 //! [`flight`] simulates and scores one wingbeat (kinematics → feathers → aero → control →
 //! dynamics → integrate → objective); [`optimize`] searches the wingbeat parameters; [`export`]
-//! writes CSV and MJCF.
+//! writes CSV and MJCF, and a flight's CSV, glTF animation and PNG plots.
 
 pub mod aero;
 pub mod control;
