@@ -5,6 +5,7 @@
 //! failure (I/O, no output written).
 
 mod adapters;
+mod bench;
 mod check;
 mod evaluate;
 mod export;
@@ -44,6 +45,8 @@ enum Command {
     Export(export::Format),
     /// List the GPU adapters wgpu can use (name, backend, device type, driver).
     Adapters(adapters::Args),
+    /// Measure the batch evaluator's throughput (bird-steps/s, wingbeats/s, time split) on a flight scene.
+    Bench(bench::Args),
 }
 
 /// A [`SceneError`] at byte `offset` of `text` (also used for STATE.toml errors).
@@ -138,6 +141,7 @@ pub fn main() -> ExitCode {
         Command::Params(a) => params::run(&a),
         Command::Export(f) => export::run(&f),
         Command::Adapters(a) => adapters::run(&a),
+        Command::Bench(a) => bench::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

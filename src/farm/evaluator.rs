@@ -105,6 +105,8 @@ pub struct Score {
     pub end_trunk: TrunkState,
     /// The feathers at the end (ok candidates with feathered aerodynamics).
     pub end_feathers: Option<FeatherState<f64>>,
+    /// Simulation steps taken (bird-steps of this candidate).
+    pub steps: usize,
 }
 
 impl Score {
@@ -121,6 +123,7 @@ impl Score {
             end,
             end_trunk: nan_trunk(),
             end_feathers: None,
+            steps: step,
         }
     }
 
@@ -132,6 +135,7 @@ impl Score {
             end: setup.start.clone(),
             end_trunk: nan_trunk(),
             end_feathers: None,
+            steps: 0,
         }
     }
 }
@@ -276,15 +280,30 @@ impl BatchEvaluator {
                 self.times.dispatch += clock.elapsed().as_secs_f64();
                 out
             }
-            Backend::Gpu { ctx, flight } => {
-                if !flight.as_ref().is_some_and(|f| f.fits(setup, params.len())) {
-                    *flight = None; // free the old buffers first
-                    *flight = Some(Box::new(GpuFlight::new(ctx, setup, params.len())?));
-                }
-                let f = flight.as_mut().expect("built above");
+            Backend::Gpu { .. } => {
+                self.prepare(setup, params.len())?;
+                let Backend::Gpu {
+                    flight: Some(f), ..
+                } = &mut self.backend
+                else {
+                    unreachable!("prepared above")
+                };
                 Ok(f.evaluate(setup, params, &mut self.times)?)
             }
         }
+    }
+
+    /// Builds (or rebuilds) the GPU kernels for `setup`'s flyer and time step with room for
+    /// batches of `n` candidates; the CPU backend needs nothing. Done by the first
+    /// [`Self::evaluate`] anyway: call it to keep the build out of a timed batch.
+    pub fn prepare(&mut self, setup: &BeatSetup<'_>, n: usize) -> Result<(), EvalError> {
+        if let Backend::Gpu { ctx, flight } = &mut self.backend
+            && !flight.as_ref().is_some_and(|f| f.fits(setup, n))
+        {
+            *flight = None; // free the old buffers first
+            *flight = Some(Box::new(GpuFlight::new(ctx, setup, n)?));
+        }
+        Ok(())
     }
 }
 
@@ -327,6 +346,7 @@ pub fn cpu_score(
         end: out.end,
         end_trunk: out.end_trunk,
         end_feathers: out.end_feathers,
+        steps: out.steps,
     })
 }
 

@@ -221,6 +221,7 @@ impl GpuFlight {
                         bend_eq: vec![0.0; b.bend.len()],
                         twist_eq: vec![0.0; b.twist.len()],
                     }),
+                    steps: b.steps as usize,
                 }
             })
             .collect();
