@@ -8,6 +8,8 @@ const TAU: f32 = 6.28318530717959;
 
 var<private> wind_now: vec3<f32>;  // wind at the current evaluation time, m/s, world
 
+fn aero_word(i: u32) -> f32 { return aero_vec4[i / 4u][i % 4u]; }
+
 // Piecewise cubic Hermite curve at word offset o: header (n segments, G cells, 1/cell width, 0),
 // knots x (n + 1), values y (n + 1), end slopes m0 (n) and m1 (n) per segment, then a lookup of
 // G uniform cells over [-pi, pi] giving the segment at each cell's start. Cells are at most half
@@ -17,23 +19,23 @@ fn curve_eval(o: u32, alpha: f32) -> f32 {
     var a = alpha;
     if (abs(alpha) > PI) { a = alpha - TAU * round(alpha / TAU); }
     a = clamp(a, -PI, PI);
-    let n = u32(aero_words[o]);
-    let cells = u32(aero_words[o + 1u]);
+    let n = u32(aero_word(o));
+    let cells = u32(aero_word(o + 1u));
     let xs = o + 4u;
     let ys = xs + n + 1u;
     let m0s = ys + n + 1u;
     let m1s = m0s + n;
-    let cell = min(u32(max((a + PI) * aero_words[o + 2u], 0.0)), cells - 1u);
+    let cell = min(u32(max((a + PI) * aero_word(o + 2u), 0.0)), cells - 1u);
     // k = number of interior knots x[1..n-1] <= a.
-    var k = u32(aero_words[m1s + n + cell]);
-    if (k > 0u && aero_words[xs + k] > a) { k -= 1u; }
-    if (k + 1u < n && aero_words[xs + k + 1u] <= a) { k += 1u; }
-    let x0 = aero_words[xs + k];
-    let h = aero_words[xs + k + 1u] - x0;
-    let y0 = aero_words[ys + k];
-    let y1 = aero_words[ys + k + 1u];
-    let m0 = aero_words[m0s + k];
-    let m1 = aero_words[m1s + k];
+    var k = u32(aero_word(m1s + n + cell));
+    if (k > 0u && aero_word(xs + k) > a) { k -= 1u; }
+    if (k + 1u < n && aero_word(xs + k + 1u) <= a) { k += 1u; }
+    let x0 = aero_word(xs + k);
+    let h = aero_word(xs + k + 1u) - x0;
+    let y0 = aero_word(ys + k);
+    let y1 = aero_word(ys + k + 1u);
+    let m0 = aero_word(m0s + k);
+    let m1 = aero_word(m1s + k);
     let t = (a - x0) / h;
     let t2 = t * t;
     let t3 = t2 * t;
@@ -81,8 +83,8 @@ fn feather_aero_group(body: u32, oset: u32, group: u32, first: u32, last: u32, n
     var f_sum = vec3<f32>(0.0);
     var t_sum = vec3<f32>(0.0);
     for (var j = first; j < last; j++) {
-        let f = feathers[j];
-        let fr = feather_frame(f, sigma, twist_of(j));
+        let f = feather_table[j];
+        let fr = feather_frame(f, sigma, fs_twist[j]);
         let chord = rot * fr.trailing;
         let q_area = HALF_RHO * s_over * f.seg_area;
         let ell = f.length / f32(nseg);
@@ -94,7 +96,7 @@ fn feather_aero_group(body: u32, oset: u32, group: u32, first: u32, last: u32, n
         var theta = 0.0;
         var p = f.root;
         for (var i = 0u; i < nseg; i++) {
-            theta += bend_of(f.ids.x + i);
+            theta += fs_bend[f.ids.x + i];
             let cs = cos(theta);
             let sn = sin(theta);
             let e = fr.shaft * cs + fr.normal * sn;
@@ -117,10 +119,10 @@ fn feather_aero_group(body: u32, oset: u32, group: u32, first: u32, last: u32, n
             f_acc += fk[i];
             m_acc += cross(ck[i], fk[i]);
             let tau_i = dot(h, m_acc - cross(pk[i], f_acc));
-            set_bend_eq(f.ids.x + i, tau_i * feathers[j].seg_compliance[i]);
+            fs_bend_eq[f.ids.x + i] = tau_i * f.seg_compliance[i / 4u][i % 4u];
         }
         let tau_open = dot(fr.shaft * (-f.side), m_acc - cross(f.root, f_acc));
-        set_twist_eq(j, max(tau_open, 0.0) * f.twist_open + min(tau_open, 0.0) * f.twist_closed);
+        fs_twist_eq[j] = max(tau_open, 0.0) * f.twist_open + min(tau_open, 0.0) * f.twist_closed;
     }
     fext_force[body] += f_sum;
     fext_torque[body] += t_sum;

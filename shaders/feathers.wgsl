@@ -18,11 +18,29 @@ var<private> set_prev_root: array<vec3<f32>, MAX_SETS>;
 var<private> set_prev_tip: array<vec3<f32>, MAX_SETS>;
 var<private> set_started: array<bool, MAX_SETS>;
 
+// The candidate's feather state (src/aero/feathers.rs FeatherState): bend theta per vane segment and
+// opening twist phi per feather, rad, with their equilibria from the latest force evaluation.
+var<private> fs_bend: array<f32, N_SEGMENTS>;
+var<private> fs_twist: array<f32, N_FEATHERS>;
+var<private> fs_bend_eq: array<f32, N_SEGMENTS>;
+var<private> fs_twist_eq: array<f32, N_FEATHERS>;
+
 fn fstate(k: u32) -> u32 { return k * params.capacity + cand; }
-fn bend_of(k: u32) -> f32 { return feather_state[fstate(k)]; }
-fn twist_of(j: u32) -> f32 { return feather_state[fstate(N_SEGMENTS + j)]; }
-fn set_bend_eq(k: u32, x: f32) { feather_state[fstate(N_SEGMENTS + N_FEATHERS + k)] = x; }
-fn set_twist_eq(j: u32, x: f32) { feather_state[fstate(2u * N_SEGMENTS + N_FEATHERS + j)] = x; }
+
+fn load_feathers() {
+    for (var k = 0u; k < N_SEGMENTS; k++) { fs_bend[k] = feather_state[fstate(k)]; }
+    for (var j = 0u; j < N_FEATHERS; j++) { fs_twist[j] = feather_state[fstate(N_SEGMENTS + j)]; }
+}
+
+// Stores bend and twist (and, for the probe, the equilibria).
+fn store_feathers(with_eq: bool) {
+    for (var k = 0u; k < N_SEGMENTS; k++) { feather_state[fstate(k)] = fs_bend[k]; }
+    for (var j = 0u; j < N_FEATHERS; j++) { feather_state[fstate(N_SEGMENTS + j)] = fs_twist[j]; }
+    if (with_eq) {
+        for (var k = 0u; k < N_SEGMENTS; k++) { feather_state[fstate(N_SEGMENTS + N_FEATHERS + k)] = fs_bend_eq[k]; }
+        for (var j = 0u; j < N_FEATHERS; j++) { feather_state[fstate(2u * N_SEGMENTS + N_FEATHERS + j)] = fs_twist_eq[j]; }
+    }
+}
 
 fn point_world(i: u32, p: vec3<f32>) -> vec3<f32> { return kin_pos[i] + kin_rot[i] * p; }
 fn point_velocity_world(i: u32, p: vec3<f32>) -> vec3<f32> {
@@ -46,8 +64,8 @@ fn feather_frame(f: Feather, sigma: f32, phi: f32) -> FeatherFrame {
 fn feather_frames_group(body: u32, oset: u32, group: u32, first: u32, last: u32) {
     let sigma = spread[group];
     for (var j = first; j < last; j++) {
-        let f = feathers[j];
-        let fr = feather_frame(f, sigma, twist_of(j));
+        let f = feather_table[j];
+        let fr = feather_frame(f, sigma, fs_twist[j]);
         let root_w = point_world(body, f.root);
         let tip_w = point_world(body, f.root + fr.shaft * f.length);
         if (set_started[oset]) {
@@ -69,14 +87,12 @@ fn set_overlap(oset: u32, inv_area: f32, several: bool) {
 // theta <- theta_eq + (theta - theta_eq) exp(-dt/T_c), per segment and for the twist.
 fn feathers_update() {
     for (var j = 0u; j < N_FEATHERS; j++) {
-        let f = feathers[j];
+        let f = feather_table[j];
         for (var i = 0u; i < f.ids.y; i++) {
             let k = f.ids.x + i;
-            let eq = feather_state[fstate(N_SEGMENTS + N_FEATHERS + k)];
-            feather_state[fstate(k)] = eq + (feather_state[fstate(k)] - eq) * f.decay;
+            fs_bend[k] = fs_bend_eq[k] + (fs_bend[k] - fs_bend_eq[k]) * f.decay;
         }
-        let eq = feather_state[fstate(2u * N_SEGMENTS + N_FEATHERS + j)];
-        feather_state[fstate(N_SEGMENTS + j)] = eq + (feather_state[fstate(N_SEGMENTS + j)] - eq) * f.decay;
+        fs_twist[j] = fs_twist_eq[j] + (fs_twist[j] - fs_twist_eq[j]) * f.decay;
     }
 }
 
@@ -87,14 +103,14 @@ fn backward_speeds_group(body: u32, group: u32, first: u32, last: u32, nseg: u32
     let rot = kin_rot[body];
     var sum = 0.0;
     for (var j = first; j < last; j++) {
-        let f = feathers[j];
-        let fr = feather_frame(f, sigma, twist_of(j));
+        let f = feather_table[j];
+        let fr = feather_frame(f, sigma, fs_twist[j]);
         let ell = f.length / f32(nseg);
         var theta = 0.0;
         var p = f.root;
         var e = fr.shaft;
         for (var i = 0u; i < nseg; i++) {
-            theta += bend_of(f.ids.x + i);
+            theta += fs_bend[f.ids.x + i];
             e = fr.shaft * cos(theta) + fr.normal * sin(theta);
             if (i + 1u < nseg) { p += e * ell; }
         }

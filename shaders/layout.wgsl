@@ -67,20 +67,23 @@ struct Feather {
     twist_open: f32,          // 1/k, rad/(N m)
     twist_closed: f32,
     _pad: f32,
-    seg_compliance: array<f32, MAX_FEATHER_SEGMENTS>,  // 1/k_i, rad/(N m)
+    seg_compliance: array<vec4<f32>, 2>,  // 1/k_i per segment (MAX_FEATHER_SEGMENTS), rad/(N m)
     polar: vec4<u32>,         // word offsets of the lift and drag curves, 0, 0
     ids: vec4<u32>,           // first segment, segments, alpha mode (0 tangent, 1 chord), 0
 }
 
-@group(0) @binding(9) var<storage, read> feathers: array<Feather>;
-// Polar curves (see Feather.polar).
-@group(0) @binding(10) var<storage, read> aero_words: array<f32>;
+// The flyer's constants are uniform buffers: llvmpipe loads a uniform buffer with a SIMD gather (a
+// scalar load at a constant offset) but a storage buffer lane by lane.
+@group(0) @binding(9) var<uniform> feather_table: array<Feather, MAX_FEATHERS>;
+// Polar curves (see Feather.polar), four words per element.
+@group(0) @binding(10) var<uniform> aero_vec4: array<vec4<f32>, MAX_AERO_VEC4>;
 // Candidate-independent values per half step h (time t0 + h dt/2): TIMELINE_STRIDE floats each.
 @group(0) @binding(11) var<storage, read> timeline: array<f32>;
 // Each candidate's decoded wingbeat: BEAT_STRIDE floats each.
 @group(0) @binding(12) var<storage, read> beats: array<f32>;
-// Feature-major feather state: value k of candidate c at k * capacity + c; k runs over bend
-// (N_SEGMENTS), twist (N_FEATHERS), bend_eq (N_SEGMENTS), twist_eq (N_FEATHERS).
+// Feature-major feather state between dispatches: value k of candidate c at k * capacity + c; k
+// runs over bend (N_SEGMENTS), twist (N_FEATHERS), bend_eq (N_SEGMENTS), twist_eq (N_FEATHERS).
+// Within a dispatch the kernel keeps it in private arrays (stages feathers and aero).
 @group(0) @binding(13) var<storage, read_write> feather_state: array<f32>;
 // Each candidate's objective accumulator: OBJECTIVE_STRIDE floats each.
 @group(0) @binding(14) var<storage, read_write> objective_acc: array<f32>;

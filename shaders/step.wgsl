@@ -91,7 +91,7 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
         after_step(t + params.dt, 2u * step + 2u, params.dt);
     }
     store_state();
-    store_flight();
+    store_flight(false);
     progress[cand] += done;
 }
 
@@ -107,6 +107,7 @@ fn probe_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
     set_prescribed(params.t0, true);
     kinematics();
     forces(params.t0, 0u);
+    store_flight(true);
     let stride = 2u * MAX_NV + MAX_BODIES * 18u;
     let base = cand * stride;
     for (var i = 0u; i < MAX_NV; i++) { probe_out[base + MAX_NV + i] = select(0.0, tau[i], i < model.nv); }

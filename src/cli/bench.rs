@@ -91,6 +91,7 @@ fn diff(a: &BatchTimes, b: &BatchTimes) -> BatchTimes {
         dispatch: a.dispatch - b.dispatch,
         readback: a.readback - b.readback,
         host: a.host - b.host,
+        dispatches: a.dispatches - b.dispatches,
     }
 }
 
@@ -179,11 +180,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         report.scene, report.backend, report.setup_seconds, report.dt, report.integrator
     );
     o.push_str(
-        "population  bird-steps/s  wingbeats/s    ok   upload s  dispatch s  readback s    host s\n",
+        "population  bird-steps/s  wingbeats/s    ok   upload s  dispatch s  readback s    host s  dispatches\n",
     );
     for r in &report.rows {
         o.push_str(&format!(
-            "{:>10}  {:>12.0}  {:>11.2}  {:>4}  {:>9.4}  {:>10.4}  {:>10.4}  {:>8.4}\n",
+            "{:>10}  {:>12.0}  {:>11.2}  {:>4}  {:>9.4}  {:>10.4}  {:>10.4}  {:>8.4}  {:>10}\n",
             r.population,
             r.bird_steps_per_second,
             r.wingbeats_per_second,
@@ -191,7 +192,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             r.times.upload,
             r.times.dispatch,
             r.times.readback,
-            r.times.host
+            r.times.host,
+            r.times.dispatches
         ));
     }
     emit(&o)

@@ -22,6 +22,10 @@ pub const MAX_NQ: usize = 40;
 pub const MAX_NV: usize = 32;
 /// Invocations per workgroup of every batch kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
+/// Most feathers of a flyer on the GPU (the feather table is a uniform buffer).
+pub const MAX_FEATHERS: usize = 64;
+/// Most words of polar curves (a uniform buffer of MAX_AERO_WORDS / 4 vec4).
+pub const MAX_AERO_WORDS: usize = 8192;
 /// Most vane segments of one feather.
 pub const MAX_FEATHER_SEGMENTS: usize = 8;
 /// Most feather groups (spread rules) and overlap sets.
@@ -253,6 +257,8 @@ pub fn wgsl_prelude() -> String {
          const RUNAWAY_POSITION: f32 = {RUNAWAY_POSITION:?};\n\
          const RUNAWAY_VELOCITY: f32 = {RUNAWAY_VELOCITY:?};\n\
          const MAX_FEATHER_SEGMENTS: u32 = {MAX_FEATHER_SEGMENTS}u;\n\
+         const MAX_FEATHERS: u32 = {MAX_FEATHERS}u;\n\
+         const MAX_AERO_VEC4: u32 = {}u;\n\
          const MAX_GROUPS: u32 = {MAX_GROUPS}u;\n\
          const MAX_SETS: u32 = {MAX_SETS}u;\n\
          const N_ROLES: u32 = {N_ROLES}u;\n\
@@ -265,7 +271,8 @@ pub fn wgsl_prelude() -> String {
          const OBJECTIVE_STRIDE: u32 = {OBJECTIVE_STRIDE}u;\n\
          const DOWNSTROKE_FRACTION_MIN: f32 = {DOWNSTROKE_FRACTION_MIN:?};\n\
          const DOWNSTROKE_FRACTION_MAX: f32 = {DOWNSTROKE_FRACTION_MAX:?};\n\
-         const NORMAL_INCIDENCE_EPS: f32 = {NORMAL_INCIDENCE_EPS:?};\n"
+         const NORMAL_INCIDENCE_EPS: f32 = {NORMAL_INCIDENCE_EPS:?};\n",
+        MAX_AERO_WORDS / 4
     )
 }
 

@@ -5,8 +5,8 @@
 
 use super::layout::{
     BEAT_BLEND, BEAT_D1, BEAT_D2, BEAT_DOWN, BEAT_DURATION, BEAT_STEPS, BEAT_STRIDE, BEAT_UP,
-    FeatherGpu, LayoutError, MAX_FEATHER_SEGMENTS, MAX_GROUPS, MAX_SETS, TIMELINE_PREV_N,
-    TIMELINE_PREV_ND, TIMELINE_PREV_UP, TIMELINE_STRIDE, TIMELINE_WIND,
+    FeatherGpu, LayoutError, MAX_AERO_WORDS, MAX_FEATHER_SEGMENTS, MAX_FEATHERS, MAX_GROUPS,
+    MAX_SETS, TIMELINE_PREV_N, TIMELINE_PREV_ND, TIMELINE_PREV_UP, TIMELINE_STRIDE, TIMELINE_WIND,
 };
 use crate::aero::{AeroModel, AlphaMode, Curve, Wind};
 use crate::model::{Actuation, Model};
@@ -59,19 +59,26 @@ pub enum PackError {
 }
 
 /// Most lookup cells of one curve.
-const MAX_CURVE_CELLS: usize = 4096;
+const MAX_CURVE_CELLS: usize = 1024;
 
 /// Appends curve `c` as the block `curve_eval` reads: header (n, G, 1/Δ, 0), x, y, m0, m1, then
 /// G cells of width Δ ≤ half the smallest knot spacing over [−π, π], each the number of interior
 /// knots at or before its start. Returns the block's offset.
-pub fn curve_words(c: &Curve<f64>, words: &mut Vec<f32>) -> u32 {
+pub fn curve_words(c: &Curve<f64>, words: &mut Vec<f32>) -> Result<u32, String> {
     let pi = std::f64::consts::PI;
     let n = c.m0.len();
     let min_gap =
         c.x.windows(2)
             .map(|w| w[1] - w[0])
             .fold(f64::INFINITY, f64::min);
-    let cells = ((2.0 * pi / (0.5 * min_gap)).ceil() as usize).clamp(1, MAX_CURVE_CELLS);
+    let cells = ((2.0 * pi / (0.5 * min_gap)).ceil() as usize).max(1);
+    if cells > MAX_CURVE_CELLS {
+        return Err(format!(
+            "polar knots {:.3}° apart are too close for the GPU lookup ({} cells, at most {MAX_CURVE_CELLS})",
+            min_gap.to_degrees(),
+            cells
+        ));
+    }
     let width = 2.0 * pi / cells as f64;
     let offset = words.len() as u32;
     words.extend([n as f32, cells as f32, (1.0 / width) as f32, 0.0]);
@@ -83,7 +90,7 @@ pub fn curve_words(c: &Curve<f64>, words: &mut Vec<f32>) -> u32 {
         let k = (1..n).filter(|&j| c.x[j] <= start).count();
         words.push(k as f32);
     }
-    offset
+    Ok(offset)
 }
 
 fn v3(v: &nalgebra::Vector3<f64>) -> [f32; 3] {
@@ -130,6 +137,9 @@ pub fn pack_flight(flyer: &Flyer, aero: &AeroModel<f64>) -> Result<FlightPack, P
     if f.set_names.len() > MAX_SETS {
         return too_large("overlap sets", f.set_names.len(), MAX_SETS);
     }
+    if f.feathers.len() > MAX_FEATHERS {
+        return too_large("feathers", f.feathers.len(), MAX_FEATHERS);
+    }
     let mut words = Vec::new();
     let mut polar_words = std::collections::BTreeMap::new();
     let mut feathers = Vec::new();
@@ -138,13 +148,18 @@ pub fn pack_flight(flyer: &Flyer, aero: &AeroModel<f64>) -> Result<FlightPack, P
         if ft.seg_count > MAX_FEATHER_SEGMENTS {
             return too_large("segments on a feather", ft.seg_count, MAX_FEATHER_SEGMENTS);
         }
-        let [lift, drag] = *polar_words.entry(ft.polar).or_insert_with(|| {
-            let p = &aero.polars[ft.polar];
-            [
-                curve_words(&p.lift, &mut words),
-                curve_words(&p.drag, &mut words),
-            ]
-        });
+        let [lift, drag] = match polar_words.get(&ft.polar) {
+            Some(&o) => o,
+            None => {
+                let p = &aero.polars[ft.polar];
+                let o = [
+                    curve_words(&p.lift, &mut words).map_err(PackError::Unsupported)?,
+                    curve_words(&p.drag, &mut words).map_err(PackError::Unsupported)?,
+                ];
+                polar_words.insert(ft.polar, o);
+                o
+            }
+        };
         let mut seg_compliance = [0f32; MAX_FEATHER_SEGMENTS];
         for i in 0..ft.seg_count {
             seg_compliance[i] = f.seg_compliance[ft.seg_start + i] as f32;
@@ -198,6 +213,9 @@ pub fn pack_flight(flyer: &Flyer, aero: &AeroModel<f64>) -> Result<FlightPack, P
         if (g.body, g.set, g.segments) != (ft.body, ft.set, ft.seg_count) {
             return unsupported("a feather group mixing bodies, overlap sets or segment counts");
         }
+    }
+    if words.len() > MAX_AERO_WORDS {
+        return too_large("words of polar curves", words.len(), MAX_AERO_WORDS);
     }
     Ok(FlightPack {
         feathers,

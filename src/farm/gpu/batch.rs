@@ -9,8 +9,8 @@ use wgpu::util::DeviceExt;
 use super::context::{GpuContext, GpuError};
 use super::shaders::batch_module_source;
 use crate::farm::layout::{
-    BEAT_STRIDE, MAX_BODIES, MAX_NQ, MAX_NV, OBJECTIVE_STRIDE, STATUS_OK, StepParams,
-    TIMELINE_STRIDE, WORKGROUP_SIZE, pack_model,
+    BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
+    OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, WORKGROUP_SIZE, pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
@@ -86,7 +86,10 @@ pub struct GpuBatch {
     max_steps: [u32; 2],
     bind_group: wgpu::BindGroup,
     step_pipeline: wgpu::ComputePipeline,
-    probe_pipeline: wgpu::ComputePipeline,
+    /// Built on the first probe (compiling a kernel is slow on software adapters).
+    probe_pipeline: std::sync::OnceLock<wgpu::ComputePipeline>,
+    module: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
 }
 
 fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
@@ -111,6 +114,22 @@ fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLay
         },
         count: None,
     }
+}
+
+fn compute_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
 }
 
 impl GpuBatch {
@@ -175,12 +194,34 @@ impl GpuBatch {
         let tau = storage(&device, "tau_in", capacity * MAX_NV * f);
         let probe = storage(&device, "probe", capacity * PROBE_STRIDE * f);
         let progress = storage(&device, "progress", capacity.max(1) * 4);
+        // Uniform buffers of their full declared size, zero-padded.
+        let uniform = |label: &str, contents: &[u8], size: usize| {
+            let mut c = contents.to_vec();
+            c.resize(size, 0);
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &c,
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        };
+        let table_bytes = MAX_FEATHERS * std::mem::size_of::<FeatherGpu>();
         let (feathers_buf, words_buf) = match flight {
             Some((pack, _)) => (
-                init("feathers", bytemuck::cast_slice(&pack.feathers)),
-                init("aero words", bytemuck::cast_slice(&pack.aero_words)),
+                uniform(
+                    "feather table",
+                    bytemuck::cast_slice(&pack.feathers),
+                    table_bytes,
+                ),
+                uniform(
+                    "aero words",
+                    bytemuck::cast_slice(&pack.aero_words),
+                    MAX_AERO_WORDS * 4,
+                ),
             ),
-            None => (init("feathers", &[]), init("aero words", &[])),
+            None => (
+                uniform("feather table", &[], table_bytes),
+                uniform("aero words", &[], MAX_AERO_WORDS * 4),
+            ),
         };
         let fb = flight.map(|(pack, max_steps)| {
             let entries = 2 * max_steps.max(CALIBRATION_STEPS as usize) + 1;
@@ -222,8 +263,8 @@ impl GpuBatch {
                 read_only(6),
                 read_write(7),
                 read_write(8),
-                read_only(9),
-                read_only(10),
+                layout_entry(9, Uniform),
+                layout_entry(10, Uniform),
                 read_only(11),
                 read_only(12),
                 read_write(13),
@@ -275,18 +316,7 @@ impl GpuBatch {
             bind_group_layouts: &[Some(&bgl)],
             immediate_size: 0,
         });
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let step_pipeline = pipeline("step_batch");
-        let probe_pipeline = pipeline("probe_dynamics");
+        let step_pipeline = compute_pipeline(&device, &pipeline_layout, &module, "step_batch");
         let mut batch = Self {
             queue: ctx.queue.clone(),
             capacity,
@@ -305,7 +335,9 @@ impl GpuBatch {
             max_steps: [CALIBRATION_STEPS; 2],
             bind_group,
             step_pipeline,
-            probe_pipeline,
+            probe_pipeline: std::sync::OnceLock::new(),
+            module,
+            pipeline_layout,
             device,
         };
         batch.calibrate(model)?;
@@ -445,10 +477,12 @@ impl GpuBatch {
             false,
             &|_| steps,
         )
+        .map(|_| ())
     }
 
     /// [`GpuBatch::run`] where candidate c must complete `expected(c)` steps (a flight batch's
     /// candidates stop at their own wingbeat's end), with or without a blended previous wingbeat.
+    /// Returns the number of dispatches.
     pub fn run_until(
         &self,
         n: usize,
@@ -459,15 +493,17 @@ impl GpuBatch {
         steps_per_dispatch: u32,
         has_prev: bool,
         expected: &dyn Fn(usize) -> u32,
-    ) -> Result<(), GpuError> {
+    ) -> Result<u32, GpuError> {
         let per = steps_per_dispatch
             .max(1)
             .min(self.max_steps_per_dispatch(integrator));
         let mut done = 0;
+        let mut dispatches = 0;
         while done < steps {
             let k = per.min(steps - done);
             self.dispatch_steps(n, k, done, dt, t0, integrator, has_prev);
             done += k;
+            dispatches += 1;
         }
         let progress = self.read_u32(&self.progress, n)?;
         let status = self.read_u32(&self.status, n)?;
@@ -481,7 +517,7 @@ impl GpuBatch {
                 });
             }
         }
-        Ok(())
+        Ok(dispatches)
     }
 
     /// Half steps the flight timeline holds (0 for a skeleton batch).
@@ -622,7 +658,14 @@ impl GpuBatch {
     /// (flight batches: timeline entry 0, with or without the previous wingbeat).
     pub fn probe(&self, n: usize, t: f32, has_prev: bool) -> Result<Vec<Probe>, GpuError> {
         self.dispatch(
-            &self.probe_pipeline,
+            self.probe_pipeline.get_or_init(|| {
+                compute_pipeline(
+                    &self.device,
+                    &self.pipeline_layout,
+                    &self.module,
+                    "probe_dynamics",
+                )
+            }),
             StepParams {
                 n_candidates: n as u32,
                 t0: t,

@@ -131,6 +131,7 @@ impl GpuContext {
             required_limits: wgpu::Limits {
                 max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
                 max_buffer_size: limits.max_buffer_size,
+                max_uniform_buffer_binding_size: limits.max_uniform_buffer_binding_size,
                 max_storage_buffers_per_shader_stage:
                     limits.max_storage_buffers_per_shader_stage.min(16),
                 max_compute_workgroups_per_dimension: limits.max_compute_workgroups_per_dimension,

@@ -49,6 +49,8 @@ pub struct BatchTimes {
     pub readback: f64,
     /// Host-side finalization (merging path, terms) and decoding.
     pub host: f64,
+    /// Kernel dispatches.
+    pub dispatches: u64,
 }
 
 impl GpuFlight {
@@ -162,7 +164,7 @@ impl GpuFlight {
         times.upload += clock.elapsed().as_secs_f64();
 
         let clock = std::time::Instant::now();
-        self.batch.run_until(
+        times.dispatches += self.batch.run_until(
             n,
             max_steps as u32,
             dt as f32,
@@ -171,7 +173,7 @@ impl GpuFlight {
             STEPS_PER_DISPATCH,
             setup.prev.is_some(),
             &|c| steps[c] as u32,
-        )?;
+        )? as u64;
         times.dispatch += clock.elapsed().as_secs_f64();
 
         let clock = std::time::Instant::now();

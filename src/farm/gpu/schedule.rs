@@ -101,7 +101,7 @@ pub fn schedule_source(model: &Model, flight: Option<&FlightPack>) -> Result<Str
         Some(pack) => flight_schedule(w, pack),
         None => {
             line!("fn load_flight() {{}}");
-            line!("fn store_flight() {{}}");
+            line!("fn store_flight(with_eq: bool) {{}}");
             line!("fn candidate_finished(step: u32) -> bool {{ return false; }}");
             line!("fn after_step(t: f32, h: u32, dt: f32) {{}}");
         }
@@ -276,8 +276,9 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
         line!("    beat_down[{r}] = beats[o + {}u];", 8 + N_ROLES + r);
     }
     line!("    load_objective();");
+    line!("    load_feathers();");
     line!("}}");
-    line!("fn store_flight() {{ store_objective(); }}");
+    line!("fn store_flight(with_eq: bool) {{ store_objective(); store_feathers(with_eq); }}");
     line!("fn candidate_finished(step: u32) -> bool {{ return step >= beat_steps; }}");
 
     line!("fn feather_spread() {{");
