@@ -70,60 +70,62 @@ fn segment_lift_drag(v: vec3<f32>, n: vec3<f32>, c: vec3<f32>, chord_mode: bool,
     return (n * ut - t_hat * vn) * (q * cl) + v * (q * cd);
 }
 
-// One group's vane segments: theta_i = sum_{k<=i} bend_k, e_i = cos theta_i e + sin theta_i n,
+// One feather's vane: theta_i = sum_{k<=i} bend_k, e_i = cos theta_i e + sin theta_i n,
 // n_i = cos theta_i n - sin theta_i e, C_i = P_i + l/2 e_i + delta b_t, P_{i+1} = P_i + l e_i.
 // Forces and torques about the body's centre of mass are added to fext; the equilibria are
 // theta_eq,i = (1/k_i) h . sum_{k>=i} (C_k - P_i) x f_k with h = e x n, and
 // phi_eq = c_open/closed . (a . sum_k (C_k - P_0) x f_k), a = -side e.
-fn feather_aero_group(body: u32, oset: u32, group: u32, first: u32, last: u32, nseg: u32) {
-    let rot = kin_rot[body];
-    let com = BODIES[body].com;
-    let sigma = spread[group];
-    let s_over = overlap[oset];
-    var f_sum = vec3<f32>(0.0);
-    var t_sum = vec3<f32>(0.0);
-    for (var j = first; j < last; j++) {
-        let f = feather_table[j];
-        let fr = feather_frame(f, sigma, fs_twist[j]);
-        let chord = rot * fr.trailing;
-        let q_area = HALF_RHO * s_over * f.seg_area;
-        let ell = f.length / f32(nseg);
-        let offset = fr.trailing * f.vane_offset;
-        let chord_mode = f.ids.z == 1u;
-        var fk: array<vec3<f32>, MAX_FEATHER_SEGMENTS>;  // body frame
-        var ck: array<vec3<f32>, MAX_FEATHER_SEGMENTS>;
-        var pk: array<vec3<f32>, MAX_FEATHER_SEGMENTS>;
-        var theta = 0.0;
-        var p = f.root;
-        for (var i = 0u; i < nseg; i++) {
-            theta += fs_bend[f.ids.x + i];
-            let cs = cos(theta);
-            let sn = sin(theta);
-            let e = fr.shaft * cs + fr.normal * sn;
-            let n = fr.normal * cs - fr.shaft * sn;
-            let c = p + e * (ell * 0.5) + offset;
-            let u = point_velocity_world(body, c);
-            let force = segment_lift_drag(wind_now - u, rot * n, chord, chord_mode, q_area, f.polar);
-            f_sum += force;
-            t_sum += cross(rot * (c - com), force);
-            fk[i] = transpose(rot) * force;
-            ck[i] = c;
-            pk[i] = p;
-            p += e * ell;
-        }
-        let h = cross(fr.shaft, fr.normal);
-        var f_acc = vec3<f32>(0.0);
-        var m_acc = vec3<f32>(0.0);
-        for (var ii = 0u; ii < nseg; ii++) {
-            let i = nseg - 1u - ii;
-            f_acc += fk[i];
-            m_acc += cross(ck[i], fk[i]);
-            let tau_i = dot(h, m_acc - cross(pk[i], f_acc));
-            fs_bend_eq[f.ids.x + i] = tau_i * f.seg_compliance[i / 4u][i % 4u];
-        }
-        let tau_open = dot(fr.shaft * (-f.side), m_acc - cross(f.root, f_acc));
-        fs_twist_eq[j] = max(tau_open, 0.0) * f.twist_open + min(tau_open, 0.0) * f.twist_closed;
-    }
-    fext_force[body] += f_sum;
-    fext_torque[body] += t_sum;
+// The generated schedule writes each group's loop over its feathers with the segments unrolled
+// (`feather_aero_group_<n>`), so no per-segment array is indexed at run time.
+
+// What the segments of one feather share.
+struct Vane {
+    frame: FeatherFrame,
+    chord: vec3<f32>,      // world
+    q_area: f32,           // 1/2 rho s a per segment
+    ell: f32,              // segment length, m
+    offset: vec3<f32>,     // delta b_t, body frame
+    chord_mode: bool,
+}
+
+// One vane segment's result.
+struct VaneSegment {
+    theta: f32,            // accumulated bend Theta_i
+    root: vec3<f32>,       // P_i, body frame
+    next: vec3<f32>,       // P_{i+1}
+    centre: vec3<f32>,     // C_i, body frame
+    force: vec3<f32>,      // world, N
+    torque: vec3<f32>,     // about the body's centre of mass, world, N m
+    body_force: vec3<f32>, // body frame, N
+}
+
+fn vane_of(f: Feather, sigma: f32, phi: f32, s_over: f32, rot: mat3x3<f32>, nseg: u32) -> Vane {
+    let fr = feather_frame(f, sigma, phi);
+    return Vane(fr, rot * fr.trailing, HALF_RHO * s_over * f.seg_area, f.length / f32(nseg),
+        fr.trailing * f.vane_offset, f.ids.z == 1u);
+}
+
+fn vane_segment(body: u32, rot: mat3x3<f32>, com: vec3<f32>, v: Vane, f: Feather, theta: f32, root: vec3<f32>) -> VaneSegment {
+    let cs = cos(theta);
+    let sn = sin(theta);
+    let e = v.frame.shaft * cs + v.frame.normal * sn;
+    let n = v.frame.normal * cs - v.frame.shaft * sn;
+    let c = root + e * (v.ell * 0.5) + v.offset;
+    let u = point_velocity_world(body, c);
+    let force = segment_lift_drag(wind_now - u, rot * n, v.chord, v.chord_mode, v.q_area, f.polar);
+    return VaneSegment(theta, root, root + e * v.ell, c, force, cross(rot * (c - com), force),
+        transpose(rot) * force);
+}
+
+// Walking tip to root: adds segment s to the running sums (body frame) and returns its bend torque
+// h . (M - P_i x F) times its compliance.
+fn vane_bend_eq(v: Vane, s: VaneSegment, compliance: f32, f_acc: ptr<function, vec3<f32>>, m_acc: ptr<function, vec3<f32>>) -> f32 {
+    *f_acc += s.body_force;
+    *m_acc += cross(s.centre, s.body_force);
+    return dot(cross(v.frame.shaft, v.frame.normal), *m_acc - cross(s.root, *f_acc)) * compliance;
+}
+
+fn vane_twist_eq(j: u32, f: Feather, v: Vane, f_acc: vec3<f32>, m_acc: vec3<f32>) {
+    let tau_open = dot(v.frame.shaft * (-f.side), m_acc - cross(f.root, f_acc));
+    fs_twist_eq[j] = max(tau_open, 0.0) * f.twist_open + min(tau_open, 0.0) * f.twist_closed;
 }

@@ -95,8 +95,8 @@ fn current_targets(tau: f32) {
 // Blend with the previous wingbeat's targets at timeline entry h: w = smoothstep((tau + t_b)/(2 t_b)),
 // n = (1 - w) n_a + w n_b, n_dot = (1 - w) nd_a + w nd_b + w_dot (n_b - n_a).
 fn blend_role(r: u32, w: f32, dw: f32, h: u32) {
-    let na = timeline[h * TIMELINE_STRIDE + TIMELINE_PREV_N + r];
-    let nda = timeline[h * TIMELINE_STRIDE + TIMELINE_PREV_ND + r];
+    let na = timeline_word(h, TIMELINE_PREV_N + r);
+    let nda = timeline_word(h, TIMELINE_PREV_ND + r);
     let nb = tgt_n[r];
     tgt_n[r] = (1.0 - w) * na + w * nb;
     tgt_nd[r] = (1.0 - w) * nda + w * tgt_nd[r] + dw * (nb - na);
@@ -113,7 +113,7 @@ fn blend_weight(tau: f32) -> vec2<f32> {
 
 // u(t) of E_u: the previous wingbeat's upstroke before t_i, the current one's after.
 fn is_upstroke(tau: f32, h: u32) -> bool {
-    if (params.has_prev == 1u && tau < 0.0) { return timeline[h * TIMELINE_STRIDE + TIMELINE_PREV_UP] > 0.5; }
+    if (params.has_prev == 1u && tau < 0.0) { return timeline_word(h, TIMELINE_PREV_UP) > 0.5; }
     return beat_is_upstroke(tau);
 }
 

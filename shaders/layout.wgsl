@@ -77,8 +77,15 @@ struct Feather {
 @group(0) @binding(9) var<uniform> feather_table: array<Feather, MAX_FEATHERS>;
 // Polar curves (see Feather.polar), four words per element.
 @group(0) @binding(10) var<uniform> aero_vec4: array<vec4<f32>, MAX_AERO_VEC4>;
-// Candidate-independent values per half step h (time t0 + h dt/2): TIMELINE_STRIDE floats each.
-@group(0) @binding(11) var<storage, read> timeline: array<f32>;
+// Candidate-independent values per half step h (time t0 + h dt/2), TIMELINE_STRIDE floats each:
+// the window of this dispatch's steps, from entry 2 step0 on.
+@group(0) @binding(11) var<uniform> timeline_vec4: array<vec4<f32>, TIMELINE_WINDOW_VEC4>;
+
+// Word k of timeline entry h.
+fn timeline_word(h: u32, k: u32) -> f32 {
+    let i = (h - 2u * params.step0) * TIMELINE_STRIDE + k;
+    return timeline_vec4[i / 4u][i % 4u];
+}
 // Each candidate's decoded wingbeat: BEAT_STRIDE floats each.
 @group(0) @binding(12) var<storage, read> beats: array<f32>;
 // Feature-major feather state between dispatches: value k of candidate c at k * capacity + c; k

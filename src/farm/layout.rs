@@ -35,6 +35,11 @@ pub const MAX_SETS: usize = 16;
 /// the previous wingbeat's upstroke flag (1), 4 padding, its normalised targets n (15) and rates
 /// ṅ (15), 2 padding.
 pub const TIMELINE_STRIDE: usize = 40;
+/// Steps one dispatch of a flight batch spans: the device holds the timeline of those steps
+/// (2·TIMELINE_WINDOW_STEPS + 1 entries) in a uniform buffer, written before each dispatch.
+pub const TIMELINE_WINDOW_STEPS: usize = 64;
+/// Floats of the timeline window.
+pub const TIMELINE_WINDOW_WORDS: usize = (2 * TIMELINE_WINDOW_STEPS + 1) * TIMELINE_STRIDE;
 pub const TIMELINE_WIND: usize = 0;
 pub const TIMELINE_PREV_UP: usize = 3;
 pub const TIMELINE_PREV_N: usize = 8;
@@ -259,6 +264,7 @@ pub fn wgsl_prelude() -> String {
          const MAX_FEATHER_SEGMENTS: u32 = {MAX_FEATHER_SEGMENTS}u;\n\
          const MAX_FEATHERS: u32 = {MAX_FEATHERS}u;\n\
          const MAX_AERO_VEC4: u32 = {}u;\n\
+         const TIMELINE_WINDOW_VEC4: u32 = {}u;\n\
          const MAX_GROUPS: u32 = {MAX_GROUPS}u;\n\
          const MAX_SETS: u32 = {MAX_SETS}u;\n\
          const N_ROLES: u32 = {N_ROLES}u;\n\
@@ -272,7 +278,8 @@ pub fn wgsl_prelude() -> String {
          const DOWNSTROKE_FRACTION_MIN: f32 = {DOWNSTROKE_FRACTION_MIN:?};\n\
          const DOWNSTROKE_FRACTION_MAX: f32 = {DOWNSTROKE_FRACTION_MAX:?};\n\
          const NORMAL_INCIDENCE_EPS: f32 = {NORMAL_INCIDENCE_EPS:?};\n",
-        MAX_AERO_WORDS / 4
+        MAX_AERO_WORDS / 4,
+        TIMELINE_WINDOW_WORDS / 4
     )
 }
 

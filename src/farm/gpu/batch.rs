@@ -10,7 +10,8 @@ use super::context::{GpuContext, GpuError};
 use super::shaders::batch_module_source;
 use crate::farm::layout::{
     BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
-    OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, WORKGROUP_SIZE, pack_model,
+    OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
+    TIMELINE_WINDOW_WORDS, WORKGROUP_SIZE, pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
@@ -40,7 +41,10 @@ pub struct Probe {
 
 /// The device buffers of a flight batch.
 struct FlightBuffers {
+    /// The window of the timeline a dispatch reads (uniform).
     timeline: wgpu::Buffer,
+    /// The whole timeline of the current batch, host side.
+    timeline_host: std::sync::Mutex<Vec<f32>>,
     beats: wgpu::Buffer,
     feather_state: wgpu::Buffer,
     objective: wgpu::Buffer,
@@ -227,7 +231,13 @@ impl GpuBatch {
             let entries = 2 * max_steps.max(CALIBRATION_STEPS as usize) + 1;
             let (ns, nf) = (pack.n_segments, pack.n_feathers());
             FlightBuffers {
-                timeline: storage(&device, "timeline", entries * TIMELINE_STRIDE * f),
+                timeline: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timeline window"),
+                    size: (TIMELINE_WINDOW_WORDS * f) as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+                timeline_host: std::sync::Mutex::new(vec![0.0; entries * TIMELINE_STRIDE]),
                 beats: storage(&device, "beats", capacity * BEAT_STRIDE * f),
                 feather_state: storage(&device, "feather state", capacity * 2 * (ns + nf) * f),
                 objective: storage(&device, "objective", capacity * OBJECTIVE_STRIDE * f),
@@ -265,14 +275,19 @@ impl GpuBatch {
                 read_write(8),
                 layout_entry(9, Uniform),
                 layout_entry(10, Uniform),
-                read_only(11),
+                layout_entry(11, Uniform),
                 read_only(12),
                 read_write(13),
                 read_write(14),
             ],
         });
         let dummy = [
-            storage(&device, "no timeline", 16),
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("no timeline"),
+                size: (TIMELINE_WINDOW_WORDS * f) as u64,
+                usage: wgpu::BufferUsages::UNIFORM,
+                mapped_at_creation: false,
+            }),
             storage(&device, "no beats", 16),
             storage(&device, "no feather state", 16),
             storage(&device, "no objective", 16),
@@ -365,10 +380,15 @@ impl GpuBatch {
         for (k, integrator) in [Integrator::Euler, Integrator::Rk4].into_iter().enumerate() {
             self.upload(std::slice::from_ref(&rest), None);
             self.reset_flight(1, None);
-            self.dispatch_steps(1, CALIBRATION_STEPS, 0, 1e-7, 0.0, integrator, false);
-            let done = self.read_u32(&self.progress, 1)?[0];
-            self.max_steps[k] = if done >= CALIBRATION_STEPS {
+            let asked = if self.flight.is_some() {
+                TIMELINE_WINDOW_STEPS as u32
+            } else {
                 CALIBRATION_STEPS
+            };
+            self.dispatch_steps(1, asked, 0, 1e-7, 0.0, integrator, false);
+            let done = self.read_u32(&self.progress, 1)?[0];
+            self.max_steps[k] = if done >= asked {
+                asked
             } else {
                 (done / 2).max(1)
             };
@@ -376,9 +396,15 @@ impl GpuBatch {
         Ok(())
     }
 
-    /// Most steps per dispatch on this adapter for `integrator` (see [`GpuBatch::run`]).
+    /// Most steps per dispatch on this adapter for `integrator` (see [`GpuBatch::run`]); a
+    /// flight batch also at most the timeline window.
     pub fn max_steps_per_dispatch(&self, integrator: Integrator) -> u32 {
-        self.max_steps[integrator as usize]
+        let window = if self.flight.is_some() {
+            TIMELINE_WINDOW_STEPS as u32
+        } else {
+            u32::MAX
+        };
+        self.max_steps[integrator as usize].min(window)
     }
 
     /// Candidates the batch holds.
@@ -440,6 +466,14 @@ impl GpuBatch {
         integrator: Integrator,
         has_prev: bool,
     ) {
+        if let Some(fb) = &self.flight {
+            // This dispatch's timeline window: entries 2·step0 ..= 2·(step0 + steps).
+            let host = fb.timeline_host.lock().expect("not poisoned");
+            let from = 2 * step0 as usize * TIMELINE_STRIDE;
+            let to = ((2 * (step0 + steps) as usize + 1) * TIMELINE_STRIDE).min(host.len());
+            self.queue
+                .write_buffer(&fb.timeline, 0, bytemuck::cast_slice(&host[from..to]));
+        }
         self.dispatch(
             &self.step_pipeline,
             StepParams {
@@ -533,8 +567,8 @@ impl GpuBatch {
         assert!(timeline.len() <= fb.timeline_entries * TIMELINE_STRIDE);
         self.queue
             .write_buffer(&fb.beats, 0, bytemuck::cast_slice(beats));
-        self.queue
-            .write_buffer(&fb.timeline, 0, bytemuck::cast_slice(timeline));
+        let mut host = fb.timeline_host.lock().expect("not poisoned");
+        host[..timeline.len()].copy_from_slice(timeline);
     }
 
     /// Sets the first `n` candidates' feathers to `start` (bend per segment, twist per feather;

@@ -292,8 +292,9 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
     line!("}}");
 
     line!("fn wind_at(h: u32) -> vec3<f32> {{");
-    line!("    let o = h * TIMELINE_STRIDE + TIMELINE_WIND;");
-    line!("    return vec3<f32>(timeline[o], timeline[o + 1u], timeline[o + 2u]);");
+    line!(
+        "    return vec3<f32>(timeline_word(h, TIMELINE_WIND), timeline_word(h, TIMELINE_WIND + 1u), timeline_word(h, TIMELINE_WIND + 2u));"
+    );
     line!("}}");
 
     line!("fn control_targets(t: f32, h: u32) {{");
@@ -338,13 +339,13 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
     }
     for g in &pack.groups {
         line!(
-            "    feather_aero_group({}u, {}u, {}u, {}u, {}u, {}u);",
+            "    feather_aero_group_{}({}u, {}u, {}u, {}u, {}u);",
+            g.segments,
             g.body,
             g.set,
             g.group,
             g.first,
-            g.last,
-            g.segments
+            g.last
         );
     }
     line!("    control_targets(t, h);");
@@ -352,6 +353,13 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
         line!("    tau[{}] += {};", pack.roles[r].v_index, pd(r));
     }
     line!("}}");
+
+    let mut counts: Vec<usize> = pack.groups.iter().map(|g| g.segments).collect();
+    counts.sort_unstable();
+    counts.dedup();
+    for n in counts {
+        feather_aero_group(w, n);
+    }
 
     line!("fn after_step(t: f32, h: u32, dt: f32) {{");
     line!("    feathers_update();");
@@ -373,5 +381,46 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
         );
     }
     line!("    objective_update(dt, vec2<f32>(tau_l, tau_r), is_upstroke(t, h), b2);");
+    line!("}}");
+}
+
+/// `feather_aero_group_<n>`: a group's loop over its feathers (shaders/aero.wgsl) with the `n`
+/// vane segments written out, root to tip for the forces, tip to root for the bend equilibria.
+fn feather_aero_group(w: &mut String, n: usize) {
+    macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
+    line!("fn feather_aero_group_{n}(body: u32, oset: u32, group: u32, first: u32, last: u32) {{");
+    line!("    let rot = kin_rot[body];");
+    line!("    let com = BODIES[body].com;");
+    line!("    var f_sum = vec3<f32>(0.0);");
+    line!("    var t_sum = vec3<f32>(0.0);");
+    line!("    for (var j = first; j < last; j++) {{");
+    line!("        let f = feather_table[j];");
+    line!("        let v = vane_of(f, spread[group], fs_twist[j], overlap[oset], rot, {n}u);");
+    line!("        let k0 = f.ids.x;");
+    for i in 0..n {
+        let (theta, root) = if i == 0 {
+            ("0.0".to_string(), "f.root".to_string())
+        } else {
+            (format!("s{}.theta", i - 1), format!("s{}.next", i - 1))
+        };
+        line!(
+            "        let s{i} = vane_segment(body, rot, com, v, f, {theta} + fs_bend[k0 + {i}u], {root});"
+        );
+        line!("        f_sum += s{i}.force;");
+        line!("        t_sum += s{i}.torque;");
+    }
+    line!("        var f_acc = vec3<f32>(0.0);");
+    line!("        var m_acc = vec3<f32>(0.0);");
+    for i in (0..n).rev() {
+        line!(
+            "        fs_bend_eq[k0 + {i}u] = vane_bend_eq(v, s{i}, f.seg_compliance[{}][{}], &f_acc, &m_acc);",
+            i / 4,
+            i % 4
+        );
+    }
+    line!("        vane_twist_eq(j, f, v, f_acc, m_acc);");
+    line!("    }}");
+    line!("    fext_force[body] += f_sum;");
+    line!("    fext_torque[body] += t_sum;");
     line!("}}");
 }
