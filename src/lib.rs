@@ -18,4 +18,5 @@ pub mod objective;
 pub mod optimize;
 pub mod reference;
 pub mod scene;
+pub mod synth;
 pub mod wingbeat;

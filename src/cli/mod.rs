@@ -8,9 +8,14 @@ mod adapters;
 mod check;
 mod evaluate;
 mod export;
+mod flight_outputs;
+mod fly;
+mod optimize;
 mod params;
+mod progress;
 mod simulate;
 mod state_file;
+mod synth_args;
 #[cfg(test)]
 pub(crate) mod testing;
 
@@ -37,6 +42,10 @@ enum Command {
     Simulate(simulate::Args),
     /// Simulate the first wingbeat of a flight scene and print its objective E and six terms.
     Evaluate(evaluate::Args),
+    /// Synthesize a flight along the scene's path, wingbeat after wingbeat (optimize, verify on the f64 reference, accept), writing wingbeats.json, a checkpoint and the flight outputs into DIR.
+    Fly(fly::Args),
+    /// Optimize the first wingbeat of a flight scene and print its verified result (terms, E, parameters).
+    Optimize(optimize::Args),
     /// Print a wingbeat parameter file for a flight scene (`--default`: a starting point).
     Params(params::Args),
     /// Export a scene to another simulator's format.
@@ -74,6 +83,8 @@ pub enum CliError {
     Input(String),
     /// Anything else: exit 1.
     Other(anyhow::Error),
+    /// Stopped by Ctrl-C after writing what was done: exit 130.
+    Interrupted(String),
 }
 
 impl From<SceneError> for CliError {
@@ -135,6 +146,8 @@ pub fn main() -> ExitCode {
         Command::Check(a) => check::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Evaluate(a) => evaluate::run(&a),
+        Command::Fly(a) => fly::run(&a),
+        Command::Optimize(a) => optimize::run(&a),
         Command::Params(a) => params::run(&a),
         Command::Export(f) => export::run(&f),
         Command::Adapters(a) => adapters::run(&a),
@@ -148,6 +161,10 @@ pub fn main() -> ExitCode {
         Err(CliError::Other(e)) => {
             eprintln!("error: {e:#}");
             ExitCode::from(1)
+        }
+        Err(CliError::Interrupted(msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(130)
         }
     }
 }

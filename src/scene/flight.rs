@@ -19,6 +19,7 @@ use crate::aero::WindSpec;
 use crate::model::{Actuation, JointKind, Model, Motion};
 use crate::objective::Path;
 use crate::reference::{Integrator, State};
+use crate::synth::SynthSettings;
 use crate::wingbeat::WingbeatParams;
 
 /// A flight file as written.
@@ -43,6 +44,8 @@ pub struct FlightFile {
     pub path: PathSpec,
     /// Wind and gusts; replaces the bird file's `[aero.wind]` when given.
     pub wind: Option<WindSpec>,
+    /// Flight synthesis settings (`wingfarm fly`, `wingfarm optimize`); default: all defaults.
+    pub optimize: Option<SynthSettings>,
 }
 
 /// `integrator = …`.
@@ -110,6 +113,8 @@ pub struct Flight {
     pub params: Option<WingbeatParams>,
     /// `beat_duration`, s, if given.
     pub beat_duration: Option<f64>,
+    /// `[optimize]`, validated (defaults where absent).
+    pub optimize: SynthSettings,
 }
 
 impl Flight {
@@ -207,6 +212,10 @@ pub fn load_flight_str(source: &str, path: &FsPath) -> Result<Flight, SceneError
         }
     }
     let initial = initial_state(&spec.initial, &flyer.model).map_err(locate)?;
+    let optimize = spec.optimize.clone().unwrap_or_default();
+    optimize
+        .validate()
+        .map_err(|(key, message)| locate(Issue::new(format!("optimize.{key}"), message)))?;
     let path_spline = desired_path(&spec.path).map_err(locate)?;
     let wind = match &spec.wind {
         Some(w) => {
@@ -254,6 +263,7 @@ pub fn load_flight_str(source: &str, path: &FsPath) -> Result<Flight, SceneError
         params_file,
         params,
         beat_duration: spec.beat_duration,
+        optimize,
         flyer,
     })
 }

@@ -1,0 +1,242 @@
+//! `wingfarm fly FLIGHT --out DIR` (or `--resume DIR`): synthesize the flight along the scene's
+//! path wingbeat after wingbeat ([`wingfarm::synth`]) and write into DIR, after every accepted
+//! wingbeat, `wingbeats.json` and `checkpoint.json` (atomically), and at the end (complete,
+//! failed, stopped or interrupted) the flight outputs of the verified f64 flight.
+//!
+//! Exit status: 0 when the flight is complete or `--max-wingbeats` is reached; 1 when the bird
+//! cannot follow the path (the partial flight is written) or on I/O errors; 2 for invalid scene
+//! settings or a checkpoint that does not match the scene; 130 when interrupted (Ctrl-C).
+
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+use wingfarm::export::atomic::write_atomic;
+use wingfarm::optimize::GenerationReport;
+use wingfarm::scene::Flight;
+use wingfarm::synth::{
+    Accepted, CHECKPOINT_FILE, Checkpoint, FlightEnd, FlightObserver, FlightProgress, Synth,
+    SynthError, SynthSettings, backend_kind, checkpoint::CHECKPOINT_FORMAT, scene_digest,
+};
+
+use super::CliError;
+use super::progress::Progress;
+use super::synth_args::{SynthArgs, interrupt_flag};
+
+/// File name of the per-wingbeat log in the output folder.
+pub const WINGBEATS_FILE: &str = "wingbeats.json";
+
+/// Arguments of `fly`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub synth: SynthArgs,
+    /// Output folder (created if missing; must not hold a flight already).
+    #[arg(long, value_name = "DIR", required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the stopped flight in DIR from its last accepted wingbeat (same scene, settings
+    /// and backend).
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
+    /// Stop after N wingbeats in all (resumed ones included).
+    #[arg(long, value_name = "N")]
+    pub max_wingbeats: Option<usize>,
+}
+
+/// What `fly` keeps writing as the flight goes.
+struct Output<'a> {
+    dir: &'a Path,
+    flight: &'a Flight,
+    settings: &'a SynthSettings,
+    backend: &'a str,
+    digest: &'a str,
+    progress: Progress,
+}
+
+impl Output<'_> {
+    fn checkpoint(&self, progress: &FlightProgress) -> Checkpoint {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT.into(),
+            flight: self.flight.file.display().to_string(),
+            scene_digest: self.digest.into(),
+            backend: self.backend.into(),
+            settings: self.settings.clone(),
+            progress: progress.clone(),
+        }
+    }
+
+    /// `wingbeats.json`: the run, its state (`running` or how it ended), one entry per accepted
+    /// wingbeat, and the timings apart (`timing`), so that two runs compare without them.
+    fn write_wingbeats(
+        &self,
+        progress: &FlightProgress,
+        end: Option<&FlightEnd>,
+    ) -> std::io::Result<()> {
+        let doc = json!({
+            "flight": self.flight.file.display().to_string(),
+            "bird": self.flight.flyer.model.name,
+            "backend": self.backend,
+            "scene_digest": self.digest,
+            "settings": self.settings,
+            "path_length": self.flight.path.length(),
+            "end": end.map_or(json!({ "status": "running" }), |e| json!(e)),
+            "wingbeats": progress.wingbeats,
+            "timing": progress.timing,
+        });
+        let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;
+        write_atomic(
+            &self.dir.join(WINGBEATS_FILE),
+            format!("{text}\n").as_bytes(),
+        )
+    }
+}
+
+impl FlightObserver for Output<'_> {
+    fn wingbeat_started(&mut self, index: usize) {
+        self.progress.start(index);
+    }
+
+    fn generation(&mut self, index: usize, report: &GenerationReport) {
+        self.progress.generation(index, report);
+    }
+
+    fn wingbeat_accepted(
+        &mut self,
+        progress: &FlightProgress,
+        accepted: &Accepted,
+    ) -> Result<(), SynthError> {
+        self.progress.accepted(accepted);
+        let io = |e: std::io::Error| SynthError::Output(e.to_string());
+        // The log first, then the checkpoint: a checkpoint never runs ahead of the log.
+        self.write_wingbeats(progress, None).map_err(io)?;
+        self.checkpoint(progress).write(self.dir).map_err(io)
+    }
+}
+
+/// The checkpoint in `dir`, checked against the scene, settings and backend of this run.
+fn resume_from(
+    dir: &Path,
+    flight: &Flight,
+    args: &SynthArgs,
+    digest: &str,
+    backend: &str,
+) -> Result<Checkpoint, CliError> {
+    let c = Checkpoint::read(dir).map_err(|e| match e {
+        wingfarm::synth::CheckpointError::Read { .. } => CliError::Other(e.into()),
+        wingfarm::synth::CheckpointError::Format { .. } => CliError::Input(e.to_string()),
+    })?;
+    let path = dir.join(CHECKPOINT_FILE);
+    if c.scene_digest != digest {
+        return Err(CliError::Input(format!(
+            "{}: the flight was flown with another version of the scene (flight {}, digest {}; \
+             {} now has digest {digest}): resume with the unchanged scene or start anew with --out",
+            path.display(),
+            c.flight,
+            c.scene_digest,
+            flight.file.display()
+        )));
+    }
+    if c.backend != backend {
+        return Err(CliError::Input(format!(
+            "{}: the flight was optimized on backend `{}`, this run scores on `{backend}`: results \
+             would differ; resume with the same --backend/--adapter",
+            path.display(),
+            c.backend
+        )));
+    }
+    let overridden = args.apply(&c.settings)?;
+    if overridden != c.settings {
+        return Err(CliError::Input(format!(
+            "{}: --seed/--method/--population/--budget differ from the stopped flight's settings \
+             (seed {}, method {:?}): resume without them or with the same values",
+            path.display(),
+            c.settings.seed,
+            c.settings.method
+        )));
+    }
+    Ok(c)
+}
+
+/// Runs `fly`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let flight = args.synth.load()?;
+    let mut evaluator = args.synth.evaluator()?;
+    let backend = backend_kind(&evaluator);
+    let digest = scene_digest(&flight)
+        .map_err(|e| CliError::Other(anyhow::anyhow!("cannot read the scene's files: {e}")))?;
+    let (dir, settings, mut progress) = match (&args.resume, &args.out) {
+        (Some(dir), _) => {
+            let c = resume_from(dir, &flight, &args.synth, &digest, &backend)?;
+            eprintln!(
+                "resuming {} from wingbeat {} (t = {:.3} s)",
+                dir.display(),
+                c.progress.wingbeats.len(),
+                c.progress.next.t_start
+            );
+            (dir.clone(), c.settings, c.progress)
+        }
+        (None, Some(dir)) => {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                CliError::Other(anyhow::anyhow!("cannot create {}: {e}", dir.display()))
+            })?;
+            if dir.join(CHECKPOINT_FILE).exists() {
+                return Err(CliError::Other(anyhow::anyhow!(
+                    "{} already holds a flight: continue it with --resume {} or choose another --out",
+                    dir.display(),
+                    dir.display()
+                )));
+            }
+            let settings = args.synth.apply(&flight.optimize)?;
+            (dir.clone(), settings, FlightProgress::start(&flight))
+        }
+        (None, None) => unreachable!("clap requires --out or --resume"),
+    };
+    eprintln!(
+        "flying {} ({}) on {}, seed {}, path {:.1} m",
+        flight.file.display(),
+        flight.flyer.model.name,
+        evaluator.describe(),
+        settings.seed,
+        flight.path.length()
+    );
+    let stop = interrupt_flag();
+    let mut output = Output {
+        dir: &dir,
+        flight: &flight,
+        settings: &settings,
+        backend: &backend,
+        digest: &digest,
+        progress: Progress::new(),
+    };
+    let mut synth = Synth::new(&flight, &settings, &mut evaluator, Some(stop));
+    let end = synth.fly(&mut progress, args.max_wingbeats, &mut output);
+    output.progress.clear();
+    let end = end.map_err(|e| CliError::Other(e.into()))?;
+    output.write_wingbeats(&progress, Some(&end))?;
+    let record = synth
+        .record(&progress)
+        .map_err(|e| CliError::Other(e.into()))?;
+    let written = super::flight_outputs::write(&dir, &flight, &record)?;
+    let n = progress.wingbeats.len();
+    let summary = format!(
+        "{n} wingbeats, t = 0 .. {:.3} s, written to {} ({})",
+        progress.wingbeats.last().map_or(0.0, |w| w.t_end),
+        dir.display(),
+        written.join(", ")
+    );
+    match end {
+        FlightEnd::Complete => super::emit(&format!("flight complete: {summary}\n")),
+        FlightEnd::MaxWingbeats => super::emit(&format!(
+            "stopped at --max-wingbeats: {summary}\ncontinue with: wingfarm fly {} --resume {}\n",
+            flight.file.display(),
+            dir.display()
+        )),
+        FlightEnd::CannotFollow { message } => Err(CliError::Other(anyhow::anyhow!(
+            "{message}\npartial flight: {summary}"
+        ))),
+        FlightEnd::Interrupted => Err(CliError::Interrupted(format!(
+            "interrupted: {summary}\ncontinue with: wingfarm fly {} --resume {}",
+            flight.file.display(),
+            dir.display()
+        ))),
+    }
+}

@@ -1,0 +1,270 @@
+//! One wingbeat of a synthesized flight: optimize its parameters from the previous wingbeat's
+//! (blended in), verify the optimizer's best candidates on the f64 reference, accept the best
+//! verified one.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::farm::{BatchEvaluator, BeatSetup, EvalError};
+use crate::flight::{FlightError, RunOptions};
+use crate::optimize::{GenerationReport, OptimizeError, StopReason};
+use crate::scene::Flight;
+use crate::wingbeat::WingbeatParams;
+
+use super::objective::{WingbeatObjective, params_of};
+use super::saved::SavedState;
+use super::settings::SynthSettings;
+use super::verify::{Gap, Scored, Verification, verify_all, verify_options};
+use super::wingbeat_seed;
+
+/// Why a wingbeat could not be synthesized at all (not "the bird cannot follow", which is a
+/// result).
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    #[error(transparent)]
+    Flight(#[from] FlightError),
+    #[error(transparent)]
+    Optimize(#[from] OptimizeError),
+    /// An observer could not write its output.
+    #[error("{0}")]
+    Output(String),
+}
+
+/// Where a wingbeat starts: t_i, the previous wingbeat, and the state (with feathers) from which
+/// its evaluation starts (the previous wingbeat's verified state at its branch time, at or before
+/// t_i − t_b; the flight's initial state for the first wingbeat).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeatStart {
+    /// t_i, s.
+    pub t_start: f64,
+    pub prev: Option<WingbeatParams>,
+    pub state: SavedState,
+}
+
+/// How the accepted candidate passed verification.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Its relative E gap is within `verify.tolerance`.
+    Verified,
+    /// Every candidate of both attempts had a gap above the tolerance; the best verified one is
+    /// accepted and the run reports it.
+    GapExceeded,
+}
+
+/// The result of one wingbeat's synthesis.
+pub enum BeatResult {
+    Accepted(Box<Accepted>),
+    /// Every candidate diverged (on the backend or in verification).
+    Diverged {
+        evaluations: usize,
+    },
+    /// The stop flag was raised during the optimization; nothing is accepted.
+    Interrupted,
+}
+
+/// An accepted wingbeat.
+pub struct Accepted {
+    pub index: usize,
+    pub seed: u64,
+    /// Optimizations run (1, or 2 when the first attempt's gaps all exceeded the tolerance).
+    pub attempts: usize,
+    pub evaluations: usize,
+    pub generations: usize,
+    pub stopped: StopReason,
+    pub verdict: Verdict,
+    /// Candidates verified over all attempts.
+    pub verified_candidates: usize,
+    /// E of the initial guess on the backend.
+    pub start_energy: f64,
+    /// Wall-clock time of optimization and verification, s.
+    pub wall_s: f64,
+    pub winner: Verification,
+}
+
+/// What stays fixed over a flight's wingbeats.
+pub struct Synth<'a> {
+    pub flight: &'a Flight,
+    pub settings: &'a SynthSettings,
+    pub evaluator: &'a mut BatchEvaluator,
+    /// Raised (e.g. by Ctrl-C) to stop the current optimization.
+    pub stop: Option<&'a AtomicBool>,
+    /// The optimization's run options (the scene's dt, integrator and wind).
+    pub opts: RunOptions,
+    /// The verification's (RK4, dt / substeps).
+    pub verify: RunOptions,
+}
+
+impl<'a> Synth<'a> {
+    pub fn new(
+        flight: &'a Flight,
+        settings: &'a SynthSettings,
+        evaluator: &'a mut BatchEvaluator,
+        stop: Option<&'a AtomicBool>,
+    ) -> Self {
+        let opts = RunOptions::of_flight(flight);
+        let verify = verify_options(&opts, settings.verify.substeps);
+        Self {
+            flight,
+            settings,
+            evaluator,
+            stop,
+            opts,
+            verify,
+        }
+    }
+
+    /// Optimizes wingbeat `index` from `start`, beginning at `guess`, and verifies the winners
+    /// (see the module docs). `on_generation` sees every generation's report.
+    pub fn wingbeat(
+        &mut self,
+        index: usize,
+        start: &BeatStart,
+        guess: &WingbeatParams,
+        on_generation: &mut dyn FnMut(&GenerationReport),
+    ) -> Result<BeatResult, SynthError> {
+        let clock = Instant::now();
+        let flight = self.flight;
+        let state = start.state.state();
+        let feathers = start.state.feather_state();
+        let setup = BeatSetup {
+            flyer: &flight.flyer,
+            opts: &self.opts,
+            start: &state,
+            start_feathers: feathers.as_ref(),
+            prev: start.prev.as_ref(),
+            t_start: start.t_start,
+            path: &flight.path,
+            weights: &flight.flyer.weights,
+        };
+        let start_energy = self.evaluator.evaluate(&setup, &[*guess])?[0].energy;
+        let optimizer = self.settings.optimizer();
+        let tolerance = self.settings.verify.tolerance;
+        let mut pool: Vec<Verification> = Vec::new();
+        let (mut evaluations, mut generations, mut attempts) = (1, 0, 0);
+        let mut stopped = StopReason::Budget;
+        let mut seed = wingbeat_seed(self.settings.seed, index, 0);
+        for attempt in 0..2 {
+            attempts = attempt + 1;
+            let attempt_seed = wingbeat_seed(self.settings.seed, index, attempt as u32);
+            let result = {
+                let mut objective = WingbeatObjective {
+                    evaluator: &mut *self.evaluator,
+                    setup,
+                };
+                crate::optimize::run(
+                    &mut objective,
+                    guess.as_slice(),
+                    &optimizer,
+                    attempt_seed,
+                    self.stop,
+                    on_generation,
+                )?
+            };
+            evaluations += result.evaluations;
+            generations += result.generations;
+            stopped = result.stopped;
+            if result.stopped == StopReason::Interrupted {
+                return Ok(BeatResult::Interrupted);
+            }
+            let params: Vec<WingbeatParams> =
+                result.top.iter().map(|(x, _)| params_of(x)).collect();
+            // The backend's full scores (terms, end state) of the winners: one more small batch.
+            let scores = self.evaluator.evaluate(&setup, &params)?;
+            evaluations += params.len();
+            let candidates: Vec<_> = params.into_iter().zip(scores).collect();
+            let verified = verify_all(&setup, &self.verify, &candidates)?;
+            pool.extend(verified.into_iter().flatten());
+            if pool.iter().any(|v| v.gap.energy_relative <= tolerance) {
+                seed = attempt_seed;
+                break;
+            }
+            seed = attempt_seed;
+        }
+        let verified_candidates = pool.len();
+        let within = |v: &Verification| v.gap.energy_relative <= tolerance;
+        let verdict = if pool.iter().any(within) {
+            pool.retain(within);
+            Verdict::Verified
+        } else {
+            Verdict::GapExceeded
+        };
+        // Best verified E; ties (identical E) keep the optimizer's order.
+        let Some(best) = pool.into_iter().reduce(|a, b| {
+            if b.verified.energy < a.verified.energy {
+                b
+            } else {
+                a
+            }
+        }) else {
+            return Ok(BeatResult::Diverged { evaluations });
+        };
+        Ok(BeatResult::Accepted(Box::new(Accepted {
+            index,
+            seed,
+            attempts,
+            evaluations,
+            generations,
+            stopped,
+            verdict,
+            verified_candidates,
+            start_energy,
+            wall_s: clock.elapsed().as_secs_f64(),
+            winner: best,
+        })))
+    }
+}
+
+/// The parts of an accepted wingbeat written to `wingbeats.json` (timing apart, in [`Timing`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WingbeatEntry {
+    /// Wingbeat number, from 0.
+    pub index: usize,
+    /// The optimizer's seed of the accepted attempt.
+    pub seed: u64,
+    pub attempts: usize,
+    /// Where the evaluation started (the previous wingbeat's branch time), s.
+    pub t_sim_start: f64,
+    /// t_i and t_i + T, s.
+    pub t_start: f64,
+    pub t_end: f64,
+    /// The accepted parameters, by name.
+    pub params: WingbeatParams,
+    /// Arclength of the closest point of the desired path to the trunk at the start, m.
+    pub s_start: f64,
+    /// E of the initial guess on the optimization backend.
+    pub start_energy: f64,
+    /// The optimization backend's score of the accepted parameters.
+    pub optimized: Scored,
+    /// The f64 verification's (RK4, dt / substeps): what the flight is made of.
+    pub verified: Scored,
+    /// Backend against verification.
+    pub gap: Gap,
+    /// Arclength of the closest point of the desired path to the trunk at t_end, m.
+    pub s_end: f64,
+    /// Distance of the trunk from that point at t_end, m, and how far below it.
+    pub off_path: f64,
+    pub below_path: f64,
+    pub evaluations: usize,
+    pub generations: usize,
+    pub stopped: StopReason,
+    pub verified_candidates: usize,
+    pub verdict: Verdict,
+}
+
+/// Timing of one wingbeat (apart from [`WingbeatEntry`] so that runs compare without it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    pub index: usize,
+    /// Optimization and verification, s.
+    pub wall_s: f64,
+    /// Backend evaluations per second of wall time.
+    pub evaluations_per_s: f64,
+}
