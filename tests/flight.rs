@@ -34,6 +34,10 @@ fn every_bundled_flight_evaluates_to_six_finite_terms() {
         "raven_cruise",
         "sparrow_cruise",
         "bald_ibis_level",
+        "eagle_flight",
+        "raven_flight",
+        "sparrow_flight",
+        "eagle_gust",
     ] {
         let f = flight(name);
         let opts = RunOptions::of_flight(&f);

@@ -8,11 +8,15 @@ mod binary;
 use binary::{repo, stderr, stdout, tmp, wingfarm};
 use std::path::PathBuf;
 
-const FLIGHTS: [&str; 4] = [
+const FLIGHTS: [&str; 8] = [
     "eagle_cruise",
     "raven_cruise",
     "sparrow_cruise",
     "bald_ibis_level",
+    "eagle_flight",
+    "raven_flight",
+    "sparrow_flight",
+    "eagle_gust",
 ];
 
 /// `params FLIGHT --default` written to a file (None for the prescribed ibis).
