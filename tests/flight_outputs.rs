@@ -32,7 +32,7 @@ static EAGLE: LazyLock<Fixture> = LazyLock::new(|| {
     let params = default_params(&flight.flyer);
     let opts = RunOptions::of_flight(&flight);
     let job = WingbeatJob::first_of_flight(&flight, &opts, Some(&params));
-    let outcome = evaluate_wingbeat::<f64>(&job, &mut |_: &State<f64>| {}).unwrap();
+    let outcome = evaluate_wingbeat::<f64>(&job, &mut |_: &State<f64>, _| {}).unwrap();
 
     // The same wingbeat stepped here, to read the feather state after each step.
     let beats = Beats {

@@ -51,7 +51,7 @@ impl Progress {
         );
         match &self.bar {
             Some(bar) => bar.set_message(line),
-            None if r.generation % LOG_EVERY == 0 => eprintln!("{line}"),
+            None if r.generation.is_multiple_of(LOG_EVERY) => eprintln!("{line}"),
             None => {}
         }
     }

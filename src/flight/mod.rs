@@ -316,6 +316,9 @@ impl<'a> WingbeatJob<'a> {
     }
 }
 
+/// What [`evaluate_wingbeat`] calls after every step: the state and the feathers (if any).
+pub type StepObserver<'o, T> = dyn FnMut(&State<T>, Option<&FeatherState<T>>) + 'o;
+
 /// Simulates one wingbeat in scalar type `T` and scores it (Wu & Popović §5.1): from the start
 /// state to the wingbeat's end t1 = t_i + T (or start + `prescribed_duration`), round((t1 − t0)/Δt)
 /// steps of [`Runner::step`], the objective sampled after each; then finalized against the
@@ -323,7 +326,7 @@ impl<'a> WingbeatJob<'a> {
 /// step (e.g. to write a trajectory); it is not called for a diverged state.
 pub fn evaluate_wingbeat<T: Real>(
     job: &WingbeatJob<'_>,
-    observe: &mut dyn FnMut(&State<T>, Option<&FeatherState<T>>),
+    observe: &mut StepObserver<'_, T>,
 ) -> Result<WingbeatOutcome, FlightError> {
     let model: &Model = &job.flyer.model;
     if job.flyer.wingbeat.is_some() && job.beats.is_none() {

@@ -144,7 +144,8 @@ impl SynthSettings {
             ("failure.max_below_path", f.max_below_path),
             ("failure.max_off_path", f.max_off_path),
         ] {
-            if !(x > 0.0 && !x.is_nan()) {
+            // NaN fails too; +∞ switches the limit off.
+            if x.is_nan() || x <= 0.0 {
                 return Err((key.into(), format!("must be > 0, got {x}")));
             }
         }

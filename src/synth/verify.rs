@@ -151,7 +151,7 @@ pub fn resimulate(
         if k == k_branch {
             branch = Some(SavedState::new(s, f));
         }
-        if record && (k % every == 0 || k == k_branch || k == steps) {
+        if record && (k.is_multiple_of(every) || k == k_branch || k == steps) {
             samples.push(SavedState::new(s, f));
             if k <= k_branch {
                 head = samples.len();
