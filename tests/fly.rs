@@ -376,3 +376,60 @@ fn optimize_prints_the_first_wingbeat_and_its_params_evaluate_to_the_same_energy
         assert!(text.contains(needle), "{needle}: {text}");
     }
 }
+
+#[test]
+fn ctrl_c_stops_with_complete_outputs_and_the_flight_resumes() {
+    use std::process::{Command, Stdio};
+    let dir = out_dir("fly-interrupt");
+    let mut args = vec!["fly", CRUISE, "--out", dir.to_str().unwrap()];
+    args.extend(TINY);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wingfarm"))
+        .args(&args)
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Interrupt once the first wingbeat is accepted (its log is written).
+    let log = dir.join("wingbeats.json");
+    let t = std::time::Instant::now();
+    while !log.exists() {
+        assert!(t.elapsed().as_secs() < 120, "no wingbeat accepted in 120 s");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "fly ended before it was interrupted"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted: "), "{}", stderr(&o));
+    let j = wingbeats(&dir);
+    assert_eq!(j["end"]["status"], "interrupted");
+    let done = j["wingbeats"].as_array().unwrap().len();
+    assert!(done >= 1);
+    assert!(dir.join("flight.csv").is_file() && dir.join("flight.glb").is_file());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "half-written files: {leftovers:?}");
+    // The stopped flight continues from its last accepted wingbeat.
+    let o = fly(
+        CRUISE,
+        "--resume",
+        &dir,
+        &["--max-wingbeats", &(done + 1).to_string()],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        wingbeats(&dir)["wingbeats"].as_array().unwrap().len(),
+        done + 1
+    );
+}
