@@ -433,3 +433,23 @@ fn ctrl_c_stops_with_complete_outputs_and_the_flight_resumes() {
         done + 1
     );
 }
+
+#[test]
+fn the_documented_optimize_table_states_the_defaults() {
+    // docs/scene-format.md § `[optimize]` shows the table with its default values: parsed, it
+    // must give the defaults (a stated value that differs from the code fails here).
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Doc {
+        optimize: wingfarm::synth::SynthSettings,
+    }
+    let doc = std::fs::read_to_string(repo().join("docs/scene-format.md")).unwrap();
+    let section = &doc[doc
+        .find("### `[optimize]`")
+        .expect("the [optimize] section")..];
+    let start = section.find("```toml\n").unwrap() + "```toml\n".len();
+    let block = &section[start..start + section[start..].find("```").unwrap()];
+    let parsed: Doc = toml::from_str(block).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(parsed.optimize, wingfarm::synth::SynthSettings::default());
+    assert!(block.contains("tolerance = 0.25") && block.contains("substeps = 2"));
+}
