@@ -53,7 +53,7 @@ pub fn backend_kind(evaluator: &BatchEvaluator) -> String {
     match &evaluator.backend {
         Backend::Cpu(Precision::F64) => "cpu-f64".into(),
         Backend::Cpu(Precision::F32) => "cpu-f32".into(),
-        Backend::Gpu(ctx) => format!("gpu {} ({})", ctx.adapter.name, ctx.adapter.backend),
+        Backend::Gpu { ctx, .. } => format!("gpu {} ({})", ctx.adapter.name, ctx.adapter.backend),
     }
 }
 
