@@ -64,6 +64,9 @@ pub struct FlightReadback {
     pub twist: Vec<f32>,
 }
 
+/// Per-segment bend and per-feather twist values (rad) of one candidate.
+pub type BendTwist = (Vec<f32>, Vec<f32>);
+
 /// Candidate states on the device with the pipelines that step them.
 pub struct GpuBatch {
     device: wgpu::Device,
@@ -556,7 +559,7 @@ impl GpuBatch {
 
     /// The feathers' bend and twist equilibria of candidate `c` from the latest force evaluation
     /// (after [`GpuBatch::probe`]: at the probed state).
-    pub fn feather_equilibria(&self, n: usize) -> Result<Vec<(Vec<f32>, Vec<f32>)>, GpuError> {
+    pub fn feather_equilibria(&self, n: usize) -> Result<Vec<BendTwist>, GpuError> {
         let fb = self.flight.as_ref().expect("a flight batch");
         let (ns, nf, cap) = (fb.n_segments, fb.n_feathers, self.capacity);
         let fs: Vec<f32> =
