@@ -7,11 +7,11 @@ use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
 use super::context::{GpuContext, GpuError};
-use super::shaders::batch_module_source;
+use super::shaders::batch_module_source_with;
 use crate::farm::layout::{
     BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
     OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
-    TIMELINE_WINDOW_WORDS, WORKGROUP_SIZE, pack_model,
+    TIMELINE_WINDOW_WORDS, WORKGROUP_SIZE, WORKGROUP_SIZE_CPU, pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
@@ -88,6 +88,8 @@ pub struct GpuBatch {
     progress: wgpu::Buffer,
     staging: wgpu::Buffer,
     flight: Option<FlightBuffers>,
+    /// Invocations per workgroup of this batch's kernels.
+    workgroup_size: u32,
     /// Most steps one dispatch may ask of an invocation on this adapter, per integrator
     /// (Euler, RK4), found by calibration.
     max_steps: [u32; 2],
@@ -167,10 +169,15 @@ impl GpuBatch {
     ) -> Result<Self, GpuError> {
         let device = ctx.device.clone();
         let (header, bodies) = pack_model(model)?;
+        let workgroup_size = if ctx.adapter.device_type == "Cpu" {
+            WORKGROUP_SIZE_CPU
+        } else {
+            WORKGROUP_SIZE
+        };
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("wingfarm batch"),
             source: wgpu::ShaderSource::Wgsl(
-                batch_module_source(model, flight.map(|f| f.0))?.into(),
+                batch_module_source_with(model, flight.map(|f| f.0), workgroup_size)?.into(),
             ),
         });
         let header_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -350,6 +357,7 @@ impl GpuBatch {
             progress,
             staging,
             flight: fb,
+            workgroup_size,
             max_steps: [CALIBRATION_STEPS; 2],
             bind_group,
             step_pipeline,
@@ -454,7 +462,7 @@ impl GpuBatch {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.dispatch_workgroups(params.n_candidates.div_ceil(WORKGROUP_SIZE), 1, 1);
+            pass.dispatch_workgroups(params.n_candidates.div_ceil(self.workgroup_size), 1, 1);
         }
         self.queue.submit([enc.finish()]);
     }

@@ -3,7 +3,7 @@
 //! modules.
 
 use super::schedule::schedule_source;
-use crate::farm::layout::wgsl_prelude;
+use crate::farm::layout::{WORKGROUP_SIZE, wgsl_prelude};
 use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
 
@@ -34,7 +34,16 @@ pub fn batch_module_source(
     model: &Model,
     flight: Option<&FlightPack>,
 ) -> Result<String, crate::farm::layout::LayoutError> {
-    let mut s = wgsl_prelude();
+    batch_module_source_with(model, flight, WORKGROUP_SIZE)
+}
+
+/// [`batch_module_source`] with another workgroup size.
+pub fn batch_module_source_with(
+    model: &Model,
+    flight: Option<&FlightPack>,
+    workgroup_size: u32,
+) -> Result<String, crate::farm::layout::LayoutError> {
+    let mut s = wgsl_prelude(workgroup_size);
     let (common, step) = STAGES.split_at(STAGES.len() - 1);
     let flight_stages: &[(&str, &str)] = if flight.is_some() {
         &FLIGHT_STAGES
