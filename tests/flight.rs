@@ -38,6 +38,9 @@ fn every_bundled_flight_evaluates_to_six_finite_terms() {
         "raven_flight",
         "sparrow_flight",
         "eagle_gust",
+        "eagle_quick",
+        "raven_quick",
+        "sparrow_quick",
     ] {
         let f = flight(name);
         let opts = RunOptions::of_flight(&f);

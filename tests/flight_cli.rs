@@ -8,7 +8,7 @@ mod binary;
 use binary::{repo, stderr, stdout, tmp, wingfarm};
 use std::path::PathBuf;
 
-const FLIGHTS: [&str; 8] = [
+const FLIGHTS: [&str; 11] = [
     "eagle_cruise",
     "raven_cruise",
     "sparrow_cruise",
@@ -17,6 +17,9 @@ const FLIGHTS: [&str; 8] = [
     "raven_flight",
     "sparrow_flight",
     "eagle_gust",
+    "eagle_quick",
+    "raven_quick",
+    "sparrow_quick",
 ];
 
 /// `params FLIGHT --default` written to a file (None for the prescribed ibis).

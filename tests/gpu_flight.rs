@@ -51,43 +51,52 @@ fn rel(a: f64, b: f64, floor: f64) -> f64 {
     (a - b).abs() / b.abs().max(floor)
 }
 
-struct Errors {
-    pos: f64,
-    vel: f64,
-    terms: [f64; 6],
-}
+/// Per-candidate errors: end position (m), end velocity (m/s), then the six terms (relative).
+const QUANTITIES: [&str; 8] = [
+    "end position (m)",
+    "end velocity (m/s)",
+    "E_p",
+    "E_v",
+    "E_q",
+    "E_omega",
+    "E_u",
+    "E_b",
+];
 
-fn errors(a: &[Score], b: &[Score]) -> (Errors, usize) {
-    let mut e = Errors {
-        pos: 0.0,
-        vel: 0.0,
-        terms: [0.0; 6],
-    };
-    let mut ok = 0;
-    for (x, y) in a.iter().zip(b) {
-        if !(x.is_ok() && y.is_ok()) {
+/// Errors of `a` against `b`, per quantity, over the candidates ok in `a`, `b` and `both`, sorted.
+fn errors(a: &[Score], b: &[Score], both: &[Score]) -> Vec<Vec<f64>> {
+    let mut e = vec![Vec::new(); QUANTITIES.len()];
+    for ((x, y), z) in a.iter().zip(b).zip(both) {
+        if !(x.is_ok() && y.is_ok() && z.is_ok()) {
             continue;
         }
-        ok += 1;
-        e.pos = e.pos.max((x.end_trunk.pos - y.end_trunk.pos).norm());
-        e.vel = e.vel.max((x.end_trunk.vel - y.end_trunk.vel).norm());
+        e[0].push((x.end_trunk.pos - y.end_trunk.pos).norm());
+        e[1].push((x.end_trunk.vel - y.end_trunk.vel).norm());
         let (tx, ty) = (x.terms.as_array(), y.terms.as_array());
         for k in 0..6 {
-            e.terms[k] = e.terms[k].max(rel(tx[k], ty[k], 1e-3));
+            e[2 + k].push(rel(tx[k], ty[k], 1e-3));
         }
     }
-    (e, ok)
+    for q in &mut e {
+        q.sort_by(f64::total_cmp);
+    }
+    e
 }
 
-const TERM_NAMES: [&str; 6] = ["E_p", "E_v", "E_q", "E_omega", "E_u", "E_b"];
+/// The q-quantile of sorted values (nearest rank).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
 
 /// 257 random candidates (not a multiple of the workgroup size) of the first wingbeat of every
 /// bundled Wu & Popović flight: the GPU's end position, velocity and every objective term against
-/// the f64 reference. Tolerance: the f32 reference's own error on the same candidates is the
-/// yardstick (an f32 wingbeat of a chaotic flapping system diverges from f64 by an amount that
-/// depends on the candidate); the GPU, f32 with another operation order, must stay within 10 × it,
-/// plus an absolute floor of 1 mm / 1 mm/s for positions and velocities and 1e-3 relative for the
-/// terms.
+/// the f64 reference, on the candidates that end ok in all three. Tolerance: the f32 reference's own
+/// error on the same candidates is the yardstick. An f32 wingbeat of a flapping bird departs from f64
+/// by an amount that depends on the candidate: most stay within micrometres, but random candidates
+/// near divergence are chaotic and differ by metres in f32 whatever the operation order. So the
+/// comparison is of the error distributions: the median and the 90th percentile of the GPU's errors
+/// must each stay within 10 × the same quantile of the f32 reference's, plus a floor of 1 mm or
+/// 1 mm/s for the end state and 1e-3 relative for the terms (the largest errors are printed).
 #[test]
 fn whole_wingbeats_match_the_f64_reference() {
     let Some(ctx) = gpu() else { return };
@@ -113,33 +122,53 @@ fn whole_wingbeats_match_the_f64_reference() {
         let r32 = BatchEvaluator::cpu(Precision::F32)
             .evaluate(&setup, &params)
             .unwrap();
-        let (eg, ok_g) = errors(&g, &r64);
-        let (er, ok_r) = errors(&r32, &r64);
+        let eg = errors(&g, &r64, &r32);
+        let er = errors(&r32, &r64, &g);
+        let compared = eg[0].len();
         eprintln!(
-            "{name}: {n} candidates, GPU {t_gpu:.1} s; ok: f64 {}, f32 {ok_r}, GPU {ok_g}",
-            r64.iter().filter(|s| s.is_ok()).count()
+            "{name}: {n} candidates, GPU {t_gpu:.1} s; ok: f64 {}, f32 {}, GPU {}; compared {compared}",
+            r64.iter().filter(|s| s.is_ok()).count(),
+            r32.iter().filter(|s| s.is_ok()).count(),
+            g.iter().filter(|s| s.is_ok()).count(),
         );
-        // Same status as the reference for every candidate (ok or diverged).
-        for (c, (x, y)) in g.iter().zip(&r64).enumerate() {
-            assert_eq!(
-                x.is_ok(),
-                y.is_ok(),
-                "{name} candidate {c}: GPU {:?}, f64 {:?}",
-                x.status,
-                y.status
-            );
-        }
-        let check = |what: &str, gpu: f64, yard: f64, floor: f64| {
-            eprintln!("  {what}: GPU {gpu:.2e}, f32 reference {yard:.2e}");
-            assert!(
-                gpu <= 10.0 * yard + floor,
-                "{name} {what}: GPU error {gpu:e} exceeds 10 x the f32 reference's {yard:e} + {floor:e}"
-            );
+        assert!(
+            compared >= n / 4,
+            "{name}: only {compared} candidates to compare"
+        );
+        // Status (ok or diverged) as the f64 reference: candidates at the edge of divergence may
+        // go either way in f32 (the f32 reference itself disagrees with f64 on some), so the GPU
+        // may disagree on at most twice as many as the f32 reference, plus 1 % of the batch.
+        let disagree = |a: &[Score]| {
+            a.iter()
+                .zip(&r64)
+                .enumerate()
+                .filter(|(_, (x, y))| x.is_ok() != y.is_ok())
+                .map(|(c, _)| c)
+                .collect::<Vec<_>>()
         };
-        check("end position (m)", eg.pos, er.pos, 1e-3);
-        check("end velocity (m/s)", eg.vel, er.vel, 1e-3);
-        for k in 0..6 {
-            check(TERM_NAMES[k], eg.terms[k], er.terms[k], 1e-3);
+        let (dg, dr) = (disagree(&g), disagree(&r32));
+        eprintln!("  status differs from f64: GPU {dg:?}, f32 reference {dr:?}");
+        assert!(
+            dg.len() <= 2 * dr.len() + n / 100,
+            "{name}: GPU status differs from f64 on {} candidates {dg:?}, the f32 reference on {}",
+            dg.len(),
+            dr.len()
+        );
+        for (k, what) in QUANTITIES.iter().enumerate() {
+            let floor = 1e-3;
+            let (g50, r50) = (quantile(&eg[k], 0.5), quantile(&er[k], 0.5));
+            let (g90, r90) = (quantile(&eg[k], 0.9), quantile(&er[k], 0.9));
+            eprintln!(
+                "  {what}: median GPU {g50:.2e} / f32 {r50:.2e}, 90 % GPU {g90:.2e} / f32 {r90:.2e}, max GPU {:.2e} / f32 {:.2e}",
+                quantile(&eg[k], 1.0),
+                quantile(&er[k], 1.0)
+            );
+            for (q, gq, rq) in [("median", g50, r50), ("90th percentile", g90, r90)] {
+                assert!(
+                    gq <= 10.0 * rq + floor,
+                    "{name} {what}: GPU {q} error {gq:e} exceeds 10 x the f32 reference's {rq:e} + {floor:e}"
+                );
+            }
         }
     }
 }

@@ -59,7 +59,7 @@ impl GpuFlight {
         let mut pack = pack_flyer(setup.flyer).map_err(|e| GpuError::Unsupported(e.to_string()))?;
         pack.set_dt(setup.opts.dt);
         let capacity = n.clamp(64, MAX_BATCH).next_power_of_two().min(MAX_BATCH);
-        let max_steps = Self::steps_needed(setup);
+        let max_steps = Self::steps_to_allocate(setup);
         let model = &setup.flyer.model;
         let batch = GpuBatch::new_flight(ctx, model, &pack, capacity, max_steps)?;
         Ok(Self {
@@ -85,6 +85,16 @@ impl GpuFlight {
             .as_ref()
             .map_or(1.0, |c| c.duration_max);
         ((setup.t_start + c - setup.start.t) / setup.opts.dt).ceil() as usize + 2
+    }
+
+    /// The timeline to allocate: enough for `setup` and for any later wingbeat of the flight,
+    /// which starts at most a blend half-width t_b ≤ blend_fraction·T_max before its t_i (so that
+    /// the kernels are not rebuilt from the second wingbeat on).
+    fn steps_to_allocate(setup: &BeatSetup<'_>) -> usize {
+        let later = setup.flyer.wingbeat.as_ref().map_or(0, |c| {
+            (c.duration_max * (1.0 + c.blend_fraction) / setup.opts.dt).ceil() as usize + 2
+        });
+        Self::steps_needed(setup).max(later)
     }
 
     /// Whether these kernels serve `setup` with `n` candidates per device batch.
