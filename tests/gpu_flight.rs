@@ -210,3 +210,138 @@ fn batches_are_deterministic_and_contain_bad_candidates() {
         }
     }
 }
+
+/// One force evaluation of the reference in scalar type `T` at `state`: joint forces (PD toward the
+/// wingbeat's targets at t = 0, minus damping), body forces of the aerodynamics (world, about each
+/// centre of mass, 6 per body), and the feathers' bend and twist equilibria, all as f64.
+fn reference_forces<T: wingfarm::reference::Real>(
+    flyer: &wingfarm::scene::Flyer,
+    params: &WingbeatParams,
+    state: &wingfarm::reference::State<f64>,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    use wingfarm::aero::AeroForces;
+    use wingfarm::control::WingbeatController;
+    use wingfarm::reference::{BodyForce, Forces, Kinematics, Mechanism, kinematics};
+    let model = &flyer.model;
+    let f = |x: T| nalgebra::try_convert::<T, f64>(x).unwrap();
+    let s: wingfarm::reference::State<T> = state.cast();
+    let mech = Mechanism::<T>::new(model);
+    let mut kin = Kinematics::new(model.bodies.len());
+    kinematics(&mech, &mut kin, &s.q, &s.v);
+    let mut aero = AeroForces::<T>::new(model, flyer.aero.as_ref().unwrap()).unwrap();
+    let config = flyer.wingbeat.as_ref().unwrap();
+    let mut control = WingbeatController::<T>::new(model, config, None, params, 0.0).unwrap();
+    let mut tau = vec![T::zero(); model.nv];
+    let mut fext = vec![BodyForce::zero(); model.bodies.len()];
+    let t = T::zero();
+    aero.apply(&mech, &kin, t, &s.q, &s.v, &mut tau, &mut fext);
+    control.apply(&mech, &kin, t, &s.q, &s.v, &mut tau, &mut fext);
+    for b in &mech.bodies {
+        for i in b.v_index..b.v_index + b.nv {
+            tau[i] -= b.damping * s.v[i];
+        }
+    }
+    let body: Vec<f64> = fext
+        .iter()
+        .flat_map(|b| {
+            b.force
+                .iter()
+                .chain(b.torque.iter())
+                .map(|&x| f(x))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let eq: Vec<f64> = aero
+        .feather_state
+        .bend_eq
+        .iter()
+        .chain(&aero.feather_state.twist_eq)
+        .map(|&x| f(x))
+        .collect();
+    (tau.into_iter().map(f).collect(), body, eq)
+}
+
+/// Stages `feathers` → `aero` → `control` of the flight kernel on random states of the eagle (joint
+/// angles and rates random, the trunk moving forward at about 12 m/s, feathers unbent) and random
+/// wingbeats, batch of 37: joint forces, body forces and feather equilibria against the f64
+/// reference, within 10 × the f32 reference's own error (plus 1e-6 of the quantity's scale).
+#[test]
+fn force_stages_match_the_f32_reference() {
+    use wingfarm::farm::gpu::GpuBatch;
+    use wingfarm::farm::layout::BEAT_STRIDE;
+    use wingfarm::farm::pack_flight::{beat_steps, beat_words, pack_flyer, timeline_words};
+    let Some(ctx) = gpu() else { return };
+    let f = flight("eagle_cruise");
+    let flyer = &f.flyer;
+    let model = &flyer.model;
+    let config = flyer.wingbeat.as_ref().unwrap();
+    let mut pack = pack_flyer(flyer).unwrap();
+    pack.set_dt(f.dt);
+    let n = 37;
+    let batch = GpuBatch::new_flight(&ctx, model, &pack, n, 4).unwrap();
+    let params = random_params(11, n);
+    let states: Vec<_> = (0..n)
+        .map(|c| {
+            let mut s = wingfarm::reference::random_state(model, 500 + c as u64);
+            s.v[3] += 12.0; // forward speed of the trunk, body frame
+            s
+        })
+        .collect();
+    let s32: Vec<_> = states.iter().map(|s| s.cast::<f32>()).collect();
+    batch.upload(&s32, None);
+    let mut words = vec![0f32; n * BEAT_STRIDE];
+    for (c, p) in params.iter().enumerate() {
+        let (steps, t_b) = beat_steps(config, None, p, 0.0, 0.0, f.dt);
+        let beat = wingfarm::wingbeat::Beat::new(p, config);
+        beat_words(
+            &beat,
+            t_b,
+            steps,
+            &mut words[c * BEAT_STRIDE..(c + 1) * BEAT_STRIDE],
+        );
+    }
+    let still = wingfarm::aero::Wind::still();
+    batch.upload_flight(&words, &timeline_words(&still, None, 0.0, 0.0, f.dt, 1));
+    batch.reset_flight(n, None);
+    let probes = batch.probe(n, 0.0, false).unwrap();
+    let eqs = batch.feather_equilibria(n).unwrap();
+    // Largest error per quantity, relative to the largest magnitude of that quantity in the batch.
+    let names = ["joint forces", "body forces", "feather equilibria"];
+    let (mut scale, mut err_gpu, mut err_ref) = ([0f64; 3], [0f64; 3], [0f64; 3]);
+    for c in 0..n {
+        let r64 = reference_forces::<f64>(flyer, &params[c], &states[c]);
+        let r32 = reference_forces::<f32>(flyer, &params[c], &states[c]);
+        let p = &probes[c];
+        let gpu_body: Vec<f64> = p.fext.iter().flatten().map(|&x| x as f64).collect();
+        let (bend, twist) = &eqs[c];
+        let gpu_eq: Vec<f64> = bend.iter().chain(twist).map(|&x| x as f64).collect();
+        let gpu_tau: Vec<f64> = p.tau.iter().map(|&x| x as f64).collect();
+        let sets = [
+            (&gpu_tau, &r32.0, &r64.0),
+            (&gpu_body, &r32.1, &r64.1),
+            (&gpu_eq, &r32.2, &r64.2),
+        ];
+        for (k, (g, r, e)) in sets.into_iter().enumerate() {
+            assert_eq!(g.len(), e.len(), "{}", names[k]);
+            for i in 0..e.len() {
+                scale[k] = scale[k].max(e[i].abs());
+                err_gpu[k] = err_gpu[k].max((g[i] - e[i]).abs());
+                err_ref[k] = err_ref[k].max((r[i] - e[i]).abs());
+            }
+        }
+    }
+    for k in 0..3 {
+        let (g, r) = (err_gpu[k] / scale[k], err_ref[k] / scale[k]);
+        eprintln!(
+            "{}: GPU {g:.2e}, f32 reference {r:.2e} (of scale {:.3e})",
+            names[k], scale[k]
+        );
+        assert!(scale[k] > 0.0, "{}: all zero", names[k]);
+        assert!(
+            g <= 10.0 * r + 1e-6,
+            "{}: GPU error {g:e} exceeds 10 x the f32 reference's {r:e} (relative to {:e})",
+            names[k],
+            scale[k]
+        );
+    }
+}
