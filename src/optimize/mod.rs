@@ -156,6 +156,19 @@ pub fn run(
 }
 
 /// Checks that `x0` has the objective's dimension and lies in [0, 1]^d.
+/// The settings both methods share: a finite `target`, if any, and `keep` ≥ 1.
+fn check_target_keep(target: Option<f64>, keep: usize) -> Result<(), String> {
+    if let Some(t) = target
+        && !t.is_finite()
+    {
+        return Err(format!("target = {t} must be finite"));
+    }
+    if keep == 0 {
+        return Err("keep must be at least 1".into());
+    }
+    Ok(())
+}
+
 fn check_start(dim: usize, x0: &[f64]) -> Result<(), OptimizeError> {
     if dim == 0 {
         return Err(OptimizeError::Start("the objective has dimension 0".into()));

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{
     BatchObjective, GenerationReport, OptimizeError, OptimizeResult, Record, StopReason,
-    check_start, interrupted,
+    check_start, check_target_keep, interrupted,
 };
 
 /// Settings of [`paper_annealing`].
@@ -79,15 +79,7 @@ impl PaperSettings {
         if self.cooling_interval == 0 {
             return Err("cooling_interval must be at least 1".into());
         }
-        if let Some(t) = self.target
-            && !t.is_finite()
-        {
-            return Err(format!("target = {t} must be finite"));
-        }
-        if self.keep == 0 {
-            return Err("keep must be at least 1".into());
-        }
-        Ok(())
+        check_target_keep(self.target, self.keep)
     }
 }
 

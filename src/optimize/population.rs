@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 use super::paper::metropolis;
 use super::{
     BatchObjective, GenerationReport, OptimizeError, OptimizeResult, Record, StopReason,
-    check_start, interrupted,
+    check_start, check_target_keep, interrupted,
 };
 
 /// How the temperature falls between generations.
@@ -233,15 +233,7 @@ impl AnnealSettings {
             false,
             false,
         )?;
-        if let Some(t) = self.target
-            && !t.is_finite()
-        {
-            return Err(format!("target = {t} must be finite"));
-        }
-        if self.keep == 0 {
-            return Err("keep must be at least 1".into());
-        }
-        Ok(())
+        check_target_keep(self.target, self.keep)
     }
 }
 

@@ -8,7 +8,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::export::{FlightRecord, FlightSample, WingbeatSummary};
-use crate::farm::BeatSetup;
 
 use crate::flight::default_params;
 use crate::optimize::GenerationReport;
@@ -116,16 +115,7 @@ impl Synth<'_> {
             .map(|(w, start)| -> Result<Vec<SavedState>, SynthError> {
                 let state = start.state.state();
                 let feathers = start.state.feather_state();
-                let setup = BeatSetup {
-                    flyer: &flight.flyer,
-                    opts: &self.opts,
-                    start: &state,
-                    start_feathers: feathers.as_ref(),
-                    prev: start.prev.as_ref(),
-                    t_start: start.t_start,
-                    path: &flight.path,
-                    weights: &flight.flyer.weights,
-                };
+                let setup = start.setup(flight, &self.opts, &state, feathers.as_ref());
                 let r = resimulate(&setup, &self.verify, &w.params, true)?.ok_or_else(|| {
                     SynthError::Output(format!(
                         "wingbeat {} diverged when re-simulated for the record",

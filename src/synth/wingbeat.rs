@@ -7,9 +7,11 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::aero::FeatherState;
 use crate::farm::{BatchEvaluator, BeatSetup, EvalError};
 use crate::flight::{FlightError, RunOptions};
 use crate::optimize::{GenerationReport, OptimizeError, StopReason};
+use crate::reference::State;
 use crate::scene::Flight;
 use crate::wingbeat::WingbeatParams;
 
@@ -44,6 +46,29 @@ pub struct BeatStart {
     pub t_start: f64,
     pub prev: Option<WingbeatParams>,
     pub state: SavedState,
+}
+
+impl BeatStart {
+    /// The batch evaluator's setup of this wingbeat of `flight`, from `state` and `feathers` (this
+    /// start's saved state, restored by the caller, who keeps them alive).
+    pub fn setup<'a>(
+        &'a self,
+        flight: &'a Flight,
+        opts: &'a RunOptions,
+        state: &'a State<f64>,
+        feathers: Option<&'a FeatherState<f64>>,
+    ) -> BeatSetup<'a> {
+        BeatSetup {
+            flyer: &flight.flyer,
+            opts,
+            start: state,
+            start_feathers: feathers,
+            prev: self.prev.as_ref(),
+            t_start: self.t_start,
+            path: &flight.path,
+            weights: &flight.flyer.weights,
+        }
+    }
 }
 
 /// How the accepted candidate passed verification.
@@ -132,16 +157,7 @@ impl<'a> Synth<'a> {
         let flight = self.flight;
         let state = start.state.state();
         let feathers = start.state.feather_state();
-        let setup = BeatSetup {
-            flyer: &flight.flyer,
-            opts: &self.opts,
-            start: &state,
-            start_feathers: feathers.as_ref(),
-            prev: start.prev.as_ref(),
-            t_start: start.t_start,
-            path: &flight.path,
-            weights: &flight.flyer.weights,
-        };
+        let setup = start.setup(flight, &self.opts, &state, feathers.as_ref());
         let start_energy = self.evaluator.evaluate(&setup, &[*guess])?[0].energy;
         let optimizer = self.settings.optimizer();
         let tolerance = self.settings.verify.tolerance;
