@@ -272,10 +272,18 @@ fn presets_carry_their_flight_sections() {
         assert_eq!(aero.segments.len(), 0, "{bird}: feathers only");
         assert!(f.wingbeat.is_some(), "{bird}");
     }
+    // The paper's weights with w_v × SPEED_WEIGHT_FACTOR (presets.rs says why).
     let w = scene::load_flyer(&repo().join("scenes/birds/sparrow.toml"))
         .unwrap()
         .weights;
-    assert_eq!(w, wingfarm::objective::Weights::sparrow());
+    let paper = wingfarm::objective::Weights::sparrow();
+    assert_eq!(
+        w,
+        wingfarm::objective::Weights {
+            v: paper.v * wingfarm::model::presets::SPEED_WEIGHT_FACTOR,
+            ..paper
+        }
+    );
     let c = scene::load_flyer(&repo().join("scenes/birds/sparrow.toml"))
         .unwrap()
         .wingbeat

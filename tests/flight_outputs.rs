@@ -536,3 +536,34 @@ fn terms_plot_leaves_out_diverged_and_zero_terms() {
         .unwrap();
     assert_eq!((info.info().width, info.info().height), TERMS_SIZE);
 }
+
+#[test]
+fn path_deviation_matches_the_distance_to_the_straight_cruise_path() {
+    // The eagle cruise's path is the line y = 0, z = 20 m (x from 0 to 120 m), so the distance
+    // of a trunk position to it is √(y² + (z − 20)²): checked here against the closest-point
+    // search of `path_deviation`, on the real wingbeat and on a copy moved 0.5 m sideways and
+    // 0.3 m down (a rigid translation of the root moves the trunk's centre of mass alike).
+    let fx = &*EAGLE;
+    let model = &fx.flight.flyer.model;
+    for offset in [Vector3::zeros(), Vector3::new(0.0, 0.5, -0.3)] {
+        let mut record = fx.record.clone();
+        for s in &mut record.samples {
+            for k in 0..3 {
+                s.q[k] += offset[k];
+            }
+        }
+        let d: Vec<f64> = record
+            .trunk_track(model)
+            .iter()
+            .map(|t| t.pos.y.hypot(t.pos.z - 20.0))
+            .collect();
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        let max = d.iter().copied().fold(0.0, f64::max);
+        let dev = record.path_deviation(model, &fx.flight.path).unwrap();
+        assert!((dev.mean_m - mean).abs() < 1e-9, "{dev:?} vs mean {mean}");
+        assert!((dev.max_m - max).abs() < 1e-9, "{dev:?} vs max {max}");
+        assert!(offset.norm() == 0.0 || dev.mean_m > 0.5, "{dev:?}");
+    }
+    let empty = FlightRecord::default();
+    assert_eq!(empty.path_deviation(model, &fx.flight.path), None);
+}

@@ -39,10 +39,9 @@ fn wingbeats(dir: &Path) -> Value {
 /// wingbeats.json without its wall times.
 fn without_timing(dir: &Path) -> Value {
     let mut j = wingbeats(dir);
-    j.as_object_mut()
-        .unwrap()
-        .remove("timing")
-        .expect("a timing field");
+    let o = j.as_object_mut().unwrap();
+    o.remove("timing").expect("a timing field");
+    o.remove("timing_total").expect("a timing_total field");
     j
 }
 
@@ -73,6 +72,18 @@ fn fly_writes_wingbeats_checkpoint_and_flight_outputs() {
     let w = j["wingbeats"].as_array().unwrap();
     assert_eq!(w.len(), 2);
     assert_eq!(j["timing"].as_array().unwrap().len(), 2);
+    // The summary of the verified flight: its distance from the path, E and evaluations.
+    let sum = &j["summary"];
+    assert_eq!(sum["wingbeats"], 2);
+    let (mean, max) = (
+        sum["path_deviation"]["mean_m"].as_f64().unwrap(),
+        sum["path_deviation"]["max_m"].as_f64().unwrap(),
+    );
+    assert!(0.0 < mean && mean <= max && max < 5.0, "{sum}");
+    let evaluations: u64 = w.iter().map(|e| e["evaluations"].as_u64().unwrap()).sum();
+    assert_eq!(sum["evaluations"], evaluations);
+    assert!(j["timing_total"]["run_wall_s"].as_f64().unwrap() > 0.0);
+    assert!(stdout(&o).contains("off the path: mean"), "{}", stdout(&o));
     // Wingbeat 1 starts where wingbeat 0 ends, and its evaluation starts before that (t_i − t_b).
     assert_eq!(w[1]["t_start"], w[0]["t_end"]);
     let (t_sim, t_i) = (

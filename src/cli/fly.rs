@@ -71,7 +71,18 @@ impl Output<'_> {
         progress: &FlightProgress,
         end: Option<&FlightEnd>,
     ) -> std::io::Result<()> {
-        let doc = json!({
+        self.write_wingbeats_with(progress, end, &[])
+    }
+
+    /// [`Self::write_wingbeats`] with more top-level fields (the flight's `summary` and
+    /// `timing_total`, written once the record is built).
+    fn write_wingbeats_with(
+        &self,
+        progress: &FlightProgress,
+        end: Option<&FlightEnd>,
+        extra: &[(&str, serde_json::Value)],
+    ) -> std::io::Result<()> {
+        let mut doc = json!({
             "flight": self.flight.file.display().to_string(),
             "bird": self.flight.flyer.model.name,
             "backend": self.backend,
@@ -82,6 +93,9 @@ impl Output<'_> {
             "wingbeats": progress.wingbeats,
             "timing": progress.timing,
         });
+        for (key, value) in extra {
+            doc[*key] = value.clone();
+        }
         let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;
         write_atomic(
             &self.dir.join(WINGBEATS_FILE),
@@ -158,6 +172,7 @@ fn resume_from(
 
 /// Runs `fly`.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    let started = std::time::Instant::now();
     let flight = args.synth.load()?;
     let mut evaluator = args.synth.evaluator()?;
     let backend = backend_kind(&evaluator);
@@ -216,10 +231,26 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .record(&progress)
         .map_err(|e| CliError::Other(e.into()))?;
     let written = super::flight_outputs::write(&dir, &flight, &record)?;
+    let deviation = record.path_deviation(&flight.flyer.model, &flight.path);
+    let totals = [
+        ("summary", summary(&progress, deviation)),
+        (
+            "timing_total",
+            timing_total(&progress, started.elapsed().as_secs_f64()),
+        ),
+    ];
+    output.write_wingbeats_with(&progress, Some(&end), &totals)?;
     let n = progress.wingbeats.len();
+    let deviation = deviation.map_or(String::new(), |d| {
+        format!(
+            "; off the path: mean {:.2} m, max {:.2} m (t = {:.2} s)",
+            d.mean_m, d.max_m, d.t_max
+        )
+    });
     let summary = format!(
-        "{n} wingbeats, t = 0 .. {:.3} s, written to {} ({})",
+        "{n} wingbeats, t = 0 .. {:.3} s{deviation}; {:.0} s wall, written to {} ({})",
         progress.wingbeats.last().map_or(0.0, |w| w.t_end),
+        started.elapsed().as_secs_f64(),
         dir.display(),
         written.join(", ")
     );
@@ -239,4 +270,37 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             dir.display()
         ))),
     }
+}
+
+/// The `summary` of `wingbeats.json`: how far the verified flight stayed from the path, the
+/// verified E per wingbeat (mean, max) and the evaluations of all wingbeats (resumed ones
+/// included).
+fn summary(
+    progress: &FlightProgress,
+    deviation: Option<wingfarm::export::PathDeviation>,
+) -> serde_json::Value {
+    let energies: Vec<f64> = progress
+        .wingbeats
+        .iter()
+        .map(|w| w.verified.energy)
+        .collect();
+    let n = energies.len().max(1) as f64;
+    json!({
+        "wingbeats": progress.wingbeats.len(),
+        "flight_time_s": progress.wingbeats.last().map_or(0.0, |w| w.t_end),
+        "path_deviation": deviation,
+        "verified_energy_mean": energies.iter().sum::<f64>() / n,
+        "verified_energy_max": energies.iter().copied().fold(0.0, f64::max),
+        "evaluations": progress.wingbeats.iter().map(|w| w.evaluations).sum::<usize>(),
+    })
+}
+
+/// The `timing_total` of `wingbeats.json` (apart from `summary`, as `timing` is apart from the
+/// wingbeats, so that two runs compare without their wall times): the wingbeats' optimizing and
+/// verifying time (resumed ones included) and this run's wall time.
+fn timing_total(progress: &FlightProgress, run_wall_s: f64) -> serde_json::Value {
+    json!({
+        "wingbeats_wall_s": progress.timing.iter().map(|t| t.wall_s).sum::<f64>(),
+        "run_wall_s": run_wall_s,
+    })
 }

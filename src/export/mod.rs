@@ -11,4 +11,4 @@ pub mod plots;
 pub mod record;
 
 pub use outputs::{ExportError, OutputOptions, write_flight_outputs, write_flight_outputs_with};
-pub use record::{FlightRecord, FlightSample, WingbeatSummary};
+pub use record::{FlightRecord, FlightSample, PathDeviation, WingbeatSummary};

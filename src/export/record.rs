@@ -101,6 +101,42 @@ impl FlightRecord {
     }
 }
 
+/// How far a flight's trunk stayed from its desired path ([`FlightRecord::path_deviation`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PathDeviation {
+    /// Mean over the samples (evenly spaced in time) of the trunk centre of mass's distance to
+    /// the closest point of the path, m.
+    pub mean_m: f64,
+    /// Largest such distance, m.
+    pub max_m: f64,
+    /// Time of the largest, s.
+    pub t_max: f64,
+}
+
+impl FlightRecord {
+    /// The trunk's distance to `path` over the samples (`None` without samples). The closest
+    /// point is searched near the previous sample's, as the bird moves along the path.
+    pub fn path_deviation(&self, model: &Model, path: &Path) -> Option<PathDeviation> {
+        let track = self.trunk_track(model);
+        let mut hint = None;
+        let (mut sum, mut max, mut t_max) = (0.0, f64::NEG_INFINITY, 0.0);
+        for (sample, trunk) in self.samples.iter().zip(&track) {
+            let s = path.closest_s(&trunk.pos, hint);
+            hint = Some(s);
+            let d = (trunk.pos - path.position(s)).norm();
+            sum += d;
+            if d > max {
+                (max, t_max) = (d, sample.t);
+            }
+        }
+        (!track.is_empty()).then(|| PathDeviation {
+            mean_m: sum / track.len() as f64,
+            max_m: max,
+            t_max,
+        })
+    }
+}
+
 /// Unique names of the feathers, in [`Feathers::feathers`] order: `<body>_<kind><k>` with k
 /// counting from 0 the feathers of that kind on that body (e.g. `hand_l_primary3`,
 /// `tail_rectrix11`).

@@ -247,8 +247,20 @@ pub struct WuPopovicBird {
     pub duration: [f64; 2],
     /// Pennycuick's wingbeat frequency estimate behind `duration`, Hz (for the comment).
     pub frequency: f64,
-    /// Objective weights (the paper's Table 2).
+    /// Objective weights of the paper's Table 2 (the bird file multiplies w_v by
+    /// [`SPEED_WEIGHT_FACTOR`], see [`WuPopovicBird::flight_weights`]).
     pub weights: fn() -> Weights,
+}
+
+impl WuPopovicBird {
+    /// The weights its bird file carries: the paper's, with w_v × [`SPEED_WEIGHT_FACTOR`].
+    pub fn flight_weights(&self) -> Weights {
+        let w = (self.weights)();
+        Weights {
+            v: w.v * SPEED_WEIGHT_FACTOR,
+            ..w
+        }
+    }
 }
 
 /// Share of the total mass in each wing (both wings 12 %) and in the tail: assumed, typical of
@@ -268,6 +280,12 @@ pub const GAIN_PROFILE: [f64; 9] = [1.0, 0.5, 0.2, 0.2, 0.1, 0.1, 0.05, 0.02, 0.
 /// k_d / k_s for every joint, s: the paper's ranges all span k_d/k_s = 1/1000 … 1/10 (from
 /// the extremes of Table 2); 1/500 lands both ends of each range inside it.
 pub const KD_OVER_KP: f64 = 1.0 / 500.0;
+/// The bird files' speed weight w_v relative to the paper's Table 2 (every other weight is the
+/// paper's). Measured (docs/validation.md, "Speed weight"): with the paper's w_v the optimized
+/// wingbeats of this model trade speed for effort, about 0.3 m/s per eagle wingbeat at 12 m/s
+/// (12 → 9.9 m/s in seven wingbeats, drifting 0.4 m sideways as the bird slows); with 10 × w_v
+/// the eagle holds 11.4–11.9 m/s within 0.15 m of the path over the same six wingbeats.
+pub const SPEED_WEIGHT_FACTOR: f64 = 10.0;
 
 /// The eagle of the paper: 3.7 kg (Table 2), dimensions of a golden/bald eagle of that mass.
 pub const EAGLE: WuPopovicBird = WuPopovicBird {
@@ -699,9 +717,14 @@ Spread 1 = wing straight: elbow and wrist bend at their lower limits (0 deg).",
     out.push('\n');
     write_comment(
         out,
-        "Objective weights w_p, w_v, w_q, w_omega, w_u, w_b and g_omega, g_u: the paper's Table 2.",
+        &format!(
+            "Objective weights w_p, w_v, w_q, w_omega, w_u, w_b and g_omega, g_u: the paper's Table 2,
+except w_v = {} x the paper's (wingfarm::model::presets::SPEED_WEIGHT_FACTOR: with the paper's w_v
+the optimized wingbeats of this model lose speed wingbeat after wingbeat; docs/validation.md).",
+            num(SPEED_WEIGHT_FACTOR)
+        ),
     );
-    out.push_str(&toml_section(&["weights"], false, &(b.weights)()));
+    out.push_str(&toml_section(&["weights"], false, &b.flight_weights()));
 }
 
 // ---- Northern bald ibis (Wavre 2018) -------------------------------------------------------------
