@@ -21,6 +21,26 @@ fn wingfarm_env(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
     c.output().expect("run wingfarm")
 }
 
+/// `wingfarm bench` of the sparrow cruise on `backend` with these populations.
+fn bench_sparrow(
+    backend: &str,
+    populations: &str,
+    extra: &[&str],
+    env: &[(&str, &str)],
+) -> std::process::Output {
+    let mut args = vec![
+        "bench",
+        "--backend",
+        backend,
+        "--scene",
+        "scenes/flights/sparrow_cruise.toml",
+        "--population",
+        populations,
+    ];
+    args.extend_from_slice(extra);
+    wingfarm_env(&args, env)
+}
+
 fn have_adapter() -> bool {
     let ok = !wingfarm::farm::gpu::list_adapters(false).is_empty();
     if !ok {
@@ -90,19 +110,7 @@ fn bench_reports_throughput_per_population() {
         backends.push("gpu");
     }
     for backend in backends {
-        let o = wingfarm_env(
-            &[
-                "bench",
-                "--backend",
-                backend,
-                "--scene",
-                "scenes/flights/sparrow_cruise.toml",
-                "--population",
-                "1,3",
-                "--json",
-            ],
-            &[],
-        );
+        let o = bench_sparrow(backend, "1,3", &["--json"], &[]);
         assert!(o.status.success(), "{backend}: {}", stderr(&o));
         let r: Value = serde_json::from_str(&stdout(&o)).unwrap();
         let rows = r["rows"].as_array().unwrap();
@@ -121,25 +129,14 @@ fn bench_reports_throughput_per_population() {
 #[test]
 fn without_an_adapter_gpu_fails_and_auto_falls_back() {
     let no_gpu = [("WGPU_BACKEND", "gl")];
-    let args = |backend: &'static str| {
-        [
-            "bench",
-            "--backend",
-            backend,
-            "--scene",
-            "scenes/flights/sparrow_cruise.toml",
-            "--population",
-            "1",
-        ]
-    };
-    let o = wingfarm_env(&args("gpu"), &no_gpu);
+    let o = bench_sparrow("gpu", "1", &[], &no_gpu);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("--backend gpu: no wgpu adapter found"),
         "{}",
         stderr(&o)
     );
-    let o = wingfarm_env(&args("auto"), &no_gpu);
+    let o = bench_sparrow("auto", "1", &[], &no_gpu);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("notice: no GPU adapter found: scoring on the CPU"),

@@ -232,12 +232,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .map_err(|e| CliError::Other(e.into()))?;
     let written = super::flight_outputs::write(&dir, &flight, &record)?;
     let deviation = record.path_deviation(&flight.flyer.model, &flight.path);
+    let wall_s = started.elapsed().as_secs_f64();
     let totals = [
         ("summary", summary(&progress, deviation)),
-        (
-            "timing_total",
-            timing_total(&progress, started.elapsed().as_secs_f64()),
-        ),
+        ("timing_total", timing_total(&progress, wall_s)),
     ];
     output.write_wingbeats_with(&progress, Some(&end), &totals)?;
     let n = progress.wingbeats.len();
@@ -247,25 +245,24 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             d.mean_m, d.max_m, d.t_max
         )
     });
-    let summary = format!(
-        "{n} wingbeats, t = 0 .. {:.3} s{deviation}; {:.0} s wall, written to {} ({})",
+    let done = format!(
+        "{n} wingbeats, t = 0 .. {:.3} s{deviation}; {wall_s:.0} s wall, written to {} ({})",
         progress.wingbeats.last().map_or(0.0, |w| w.t_end),
-        started.elapsed().as_secs_f64(),
         dir.display(),
         written.join(", ")
     );
     match end {
-        FlightEnd::Complete => super::emit(&format!("flight complete: {summary}\n")),
+        FlightEnd::Complete => super::emit(&format!("flight complete: {done}\n")),
         FlightEnd::MaxWingbeats => super::emit(&format!(
-            "stopped at --max-wingbeats: {summary}\ncontinue with: wingfarm fly {} --resume {}\n",
+            "stopped at --max-wingbeats: {done}\ncontinue with: wingfarm fly {} --resume {}\n",
             flight.file.display(),
             dir.display()
         )),
         FlightEnd::CannotFollow { message } => Err(CliError::Other(anyhow::anyhow!(
-            "{message}\npartial flight: {summary}"
+            "{message}\npartial flight: {done}"
         ))),
         FlightEnd::Interrupted => Err(CliError::Interrupted(format!(
-            "interrupted: {summary}\ncontinue with: wingfarm fly {} --resume {}",
+            "interrupted: {done}\ncontinue with: wingfarm fly {} --resume {}",
             flight.file.display(),
             dir.display()
         ))),

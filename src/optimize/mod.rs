@@ -155,7 +155,6 @@ pub fn run(
     }
 }
 
-/// Checks that `x0` has the objective's dimension and lies in [0, 1]^d.
 /// The settings both methods share: a finite `target`, if any, and `keep` ≥ 1.
 fn check_target_keep(target: Option<f64>, keep: usize) -> Result<(), String> {
     if let Some(t) = target
@@ -169,6 +168,7 @@ fn check_target_keep(target: Option<f64>, keep: usize) -> Result<(), String> {
     Ok(())
 }
 
+/// Checks that `x0` has the objective's dimension and lies in [0, 1]^d.
 fn check_start(dim: usize, x0: &[f64]) -> Result<(), OptimizeError> {
     if dim == 0 {
         return Err(OptimizeError::Start("the objective has dimension 0".into()));

@@ -169,7 +169,7 @@ impl GpuBatch {
     ) -> Result<Self, GpuError> {
         let device = ctx.device.clone();
         let (header, bodies) = pack_model(model)?;
-        let workgroup_size = if ctx.adapter.device_type == "Cpu" {
+        let workgroup_size = if ctx.adapter.is_software() {
             WORKGROUP_SIZE_CPU
         } else {
             WORKGROUP_SIZE

@@ -18,6 +18,13 @@ pub struct AdapterSummary {
     pub device: u32,
 }
 
+impl AdapterSummary {
+    /// Whether this is a software adapter (device type `Cpu`, e.g. llvmpipe).
+    pub fn is_software(&self) -> bool {
+        self.device_type == format!("{:?}", DeviceType::Cpu)
+    }
+}
+
 /// Why no device could be had.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
