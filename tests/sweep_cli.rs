@@ -565,7 +565,28 @@ fn bad_specs_fail_with_located_errors() {
             6,
             10,
             "axis[0].levels",
-            "at most 8 flyer levels",
+            "9 flyers (the product of their distinct levels): at most 8",
+        ),
+        (
+            format!(
+                "sampler = \"grid\"\npoints = 2\n{}{}",
+                axis("flyer.mass_scale", "levels = [0.8, 1.0, 1.2]"),
+                axis("flyer.span_scale", "levels = [0.9, 1.0, 1.1]")
+            ),
+            9,
+            10,
+            "axis[1].levels",
+            "9 flyers (the product of their distinct levels): at most 8",
+        ),
+        (
+            format!(
+                "sampler = \"grid\"\npoints = 2\n{}",
+                axis("flyer.span_scale", "levels = [0.0, 1.0]")
+            ),
+            6,
+            10,
+            "axis[0].levels",
+            "flyer.span_scale must be > 0",
         ),
         (
             "sampler = \"lattice\"\npoints = 8\n".to_string(),
@@ -702,4 +723,49 @@ fn exports_and_report() {
         energies.iter().all(|e| *e >= best_e),
         "the best point is the lowest E"
     );
+}
+
+/// `flyer.span_scale` levels are flyers: the level 1 scores exactly as the unscaled flyer, another
+/// level differently.
+#[test]
+fn span_scale_levels_are_flyers() {
+    let dir = temp("span");
+    let duration = "[[axis]]\nkey = \"params.duration\"\nrange = [0.0, 0.2]\n";
+    let plain = write_spec(
+        &dir,
+        "plain.toml",
+        &format!("sampler = \"grid\"\npoints = 1\n{duration}"),
+    );
+    let spanned = write_spec(
+        &dir,
+        "span.toml",
+        &format!(
+            "sampler = \"grid\"\npoints = 1\n{duration}[[axis]]\nkey = \"flyer.span_scale\"\nlevels = [1.0, 1.25]\n"
+        ),
+    );
+    let (db_plain, db_span) = (dir.join("plain.sqlite"), dir.join("span.sqlite"));
+    run_ok(&[
+        "sweep",
+        s(&plain),
+        "--out",
+        s(&db_plain),
+        "--backend",
+        "cpu",
+    ]);
+    run_ok(&[
+        "sweep",
+        s(&spanned),
+        "--out",
+        s(&db_span),
+        "--backend",
+        "cpu",
+    ]);
+    let (p, q) = (rows(&db_plain), rows(&db_span));
+    assert_eq!((p.len(), q.len()), (1, 2));
+    // Columns: duration, [span_scale,] status, energy, …
+    assert_eq!(q[0].1[1], Value::Real(1.0));
+    assert_eq!(q[1].1[1], Value::Real(1.25));
+    assert_eq!(q[0].1[2], Value::Text("ok".into()));
+    assert_eq!(q[0].1[2..], p[0].1[1..], "span × 1 is the flyer itself");
+    assert_ne!(q[1].1[3], q[0].1[3], "span × 1.25 scores differently");
 }

@@ -17,6 +17,7 @@ pub mod flight;
 mod locate;
 pub mod muscles;
 pub mod params_file;
+pub mod scale;
 pub mod schema;
 mod sections;
 pub mod sim_scene;

@@ -13,7 +13,7 @@ use crate::farm::{BatchEvaluator, BeatSetup, Candidate, EvalError, Score, ScoreS
 use crate::flight::{RunOptions, default_params};
 use crate::model::JointKind;
 use crate::reference::State;
-use crate::scene::{Flight, Flyer, SceneError, load_flight};
+use crate::scene::{Flight, Flyer, SceneError, load_flight, scale};
 use crate::store::{ColumnType, Store, StoreError, Table};
 use crate::wingbeat::WingbeatParams;
 
@@ -74,8 +74,9 @@ impl Shard {
 pub struct Sweep {
     pub spec: Spec,
     pub flight: Flight,
-    /// The flyer of each distinct mass scale, by [`Self::flyer_of`].
-    flyers: Vec<(u64, Flyer)>,
+    /// The flyer of each combination of the distinct mass and span scales (their bits), by
+    /// [`Self::flyer_of`].
+    flyers: Vec<((u64, u64), Flyer)>,
     /// Parameters of the axes' unset entries: the flight's `params`, else the default.
     pub base: WingbeatParams,
     up: Vector3<f64>,
@@ -113,18 +114,25 @@ impl Sweep {
                 flight.flyer.model.name
             )));
         }
-        let mut scales = vec![1.0];
-        for a in &spec.axes {
-            if a.key == AxisKey::MassScale
-                && let super::spec::Values::Levels(l) = &a.values
-            {
-                scales = l.clone();
+        // One flyer per combination of the flyer axes' levels (mass scale, span scale).
+        let levels = |key: AxisKey| {
+            spec.axes
+                .iter()
+                .find(|a| a.key == key)
+                .map_or(vec![1.0], |a| a.flyer_levels())
+        };
+        let mut flyers = Vec::new();
+        for &m in &levels(AxisKey::MassScale) {
+            for &s in &levels(AxisKey::SpanScale) {
+                let spanned = scale::span_scaled(&flight.flyer, s).map_err(|e| {
+                    SweepError::Input(format!(
+                        "{}: axis flyer.span_scale: {e}",
+                        spec.file.display()
+                    ))
+                })?;
+                flyers.push(((m.to_bits(), s.to_bits()), scale::mass_scaled(&spanned, m)));
             }
         }
-        let flyers = scales
-            .iter()
-            .map(|&s| (s.to_bits(), scaled_flyer(&flight.flyer, s)))
-            .collect();
         let base = flight
             .params
             .unwrap_or_else(|| default_params(&flight.flyer));
@@ -162,18 +170,18 @@ impl Sweep {
         self.table().columns.into_iter().map(|c| c.0).collect()
     }
 
-    fn flyer_of(&self, scale: f64) -> usize {
+    fn flyer_of(&self, mass: f64, span: f64) -> usize {
         self.flyers
             .iter()
-            .position(|(s, _)| *s == scale.to_bits())
-            .expect("a level of the spec")
+            .position(|(k, _)| *k == (mass.to_bits(), span.to_bits()))
+            .expect("levels of the spec")
     }
 
     /// The setup of a point with axis values `values`.
     pub fn setup(&self, values: &[f64]) -> PointSetup {
         let mut params = self.base;
         let mut opts = RunOptions::of_flight(&self.flight);
-        let mut flyer = 0; // the only one without a flyer axis
+        let (mut mass, mut span) = (1.0, 1.0); // the only flyer without flyer axes
         let (mut speed, mut climb, mut pitch, mut roll) = (None, None, None, None);
         for (a, &x) in self.spec.axes.iter().zip(values) {
             match a.key {
@@ -183,9 +191,11 @@ impl Sweep {
                 AxisKey::InitialPitch => pitch = Some(x.to_radians()),
                 AxisKey::InitialRoll => roll = Some(x.to_radians()),
                 AxisKey::WindUniform(k) => opts.wind.uniform[k] = x,
-                AxisKey::MassScale => flyer = self.flyer_of(x),
+                AxisKey::MassScale => mass = x,
+                AxisKey::SpanScale => span = x,
             }
         }
+        let flyer = self.flyer_of(mass, span);
         let mut start = self.flight.initial.clone();
         if speed.is_some() || climb.is_some() || pitch.is_some() || roll.is_some() {
             set_initial(&mut start, self.up, speed, climb, pitch, roll);
@@ -312,18 +322,6 @@ impl Sweep {
 
 /// `flyer` with every body's mass and inertia × `s` (its model named apart, so that its GPU
 /// kernels are its own).
-fn scaled_flyer(flyer: &Flyer, s: f64) -> Flyer {
-    let mut f = flyer.clone();
-    if s != 1.0 {
-        for b in &mut f.model.bodies {
-            b.mass *= s;
-            b.inertia *= s;
-        }
-        f.model.name = format!("{} (mass × {s})", f.model.name);
-    }
-    f
-}
-
 /// Sets a free root's initial orientation (roll, pitch replaced, yaw kept: R = Rz·Ry·Rx) and
 /// velocity (speed along the direction of motion, climb angle above the horizontal with the
 /// heading kept; otherwise the world velocity kept), angles in radians.

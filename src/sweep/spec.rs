@@ -43,12 +43,15 @@ pub enum AxisKey {
     WindUniform(usize),
     /// Every body's mass and inertia × this factor (`levels` only: one flyer per level).
     MassScale,
+    /// The wings' span × this factor, geometrically similar, mass kept ([`crate::scene::scale`];
+    /// `levels` only: one flyer per level).
+    SpanScale,
 }
 
 impl AxisKey {
     /// The keys an axis may name, for the error message.
     pub const HELP: &'static str = "params.NAME (one of the 27 wingbeat parameters), initial.speed, \
-        initial.climb, initial.pitch, initial.roll, wind.uniform.x|y|z, flyer.mass_scale";
+        initial.climb, initial.pitch, initial.roll, wind.uniform.x|y|z, flyer.mass_scale, flyer.span_scale";
 
     pub fn parse(key: &str) -> Option<Self> {
         if let Some(name) = key.strip_prefix("params.") {
@@ -63,13 +66,14 @@ impl AxisKey {
             "wind.uniform.y" => AxisKey::WindUniform(1),
             "wind.uniform.z" => AxisKey::WindUniform(2),
             "flyer.mass_scale" => AxisKey::MassScale,
+            "flyer.span_scale" => AxisKey::SpanScale,
             _ => return None,
         })
     }
 
     /// Whether the axis changes the flyer (and so its GPU kernels).
     pub fn is_flyer(&self) -> bool {
-        matches!(self, AxisKey::MassScale)
+        matches!(self, AxisKey::MassScale | AxisKey::SpanScale)
     }
 }
 
@@ -109,6 +113,20 @@ impl Axis {
                 .map(|k| lo + (hi - lo) * k as f64 / (points - 1) as f64)
                 .collect(),
         }
+    }
+
+    /// The distinct levels of a flyer axis (each one flyer), in order of first appearance;
+    /// empty for a range.
+    pub fn flyer_levels(&self) -> Vec<f64> {
+        let mut out: Vec<f64> = Vec::new();
+        if let Values::Levels(l) = &self.values {
+            for &x in l {
+                if !out.iter().any(|y| y.to_bits() == x.to_bits()) {
+                    out.push(x);
+                }
+            }
+        }
+        out
     }
 }
 
@@ -224,16 +242,6 @@ impl Spec {
                             doc.error(&at("levels"), format!("levels must be finite, got {x}"))
                         );
                     }
-                    if key.is_flyer() && l.len() > crate::farm::MAX_FLYERS {
-                        return Err(doc.error(
-                            &at("levels"),
-                            format!(
-                                "at most {} flyer levels (each keeps its own GPU kernels built), got {}",
-                                crate::farm::MAX_FLYERS,
-                                l.len()
-                            ),
-                        ));
-                    }
                     Values::Levels(l.clone())
                 }
             };
@@ -261,8 +269,8 @@ impl Spec {
                 AxisKey::InitialClimb | AxisKey::InitialPitch if lo < -90.0 || hi > 90.0 => {
                     return Err(doc.error(&at(what), format!("{} must lie in [-90, 90]°", a.key)));
                 }
-                AxisKey::MassScale if lo <= 0.0 => {
-                    return Err(doc.error(&at(what), "flyer.mass_scale must be > 0"));
+                AxisKey::MassScale | AxisKey::SpanScale if lo <= 0.0 => {
+                    return Err(doc.error(&at(what), format!("{} must be > 0", a.key)));
                 }
                 _ => {}
             }
@@ -271,6 +279,20 @@ impl Spec {
                 key,
                 values,
             });
+            let flyers: usize = axes
+                .iter()
+                .filter(|a| a.key.is_flyer())
+                .map(|a| a.flyer_levels().len())
+                .product();
+            if flyers > crate::farm::MAX_FLYERS {
+                return Err(doc.error(
+                    &at("levels"),
+                    format!(
+                        "the flyer axes make {flyers} flyers (the product of their distinct levels): at most {} flyers (each keeps its own GPU kernels built)",
+                        crate::farm::MAX_FLYERS
+                    ),
+                ));
+            }
         }
         if f.points == 0 {
             return Err(doc.error("points", "points must be at least 1"));
