@@ -2,9 +2,9 @@
 // PD actuation toward them (Wu & Popovic 2003 sections 3 and 4.1-4.3). Mirrors
 // src/wingbeat/{shape,blend,targets}.rs and src/control/mod.rs.
 //
-// Times are relative to the current wingbeat's start t_i (tau = t - t_i). The previous wingbeat
-// is the same for every candidate: its normalised targets come from the timeline; the current one
-// is each candidate's (`beats`). Role indices follow src/wingbeat/targets.rs: per wing (left 0,
+// Times are relative to the current wingbeat's start t_i (tau = t - t_i). The previous wingbeat's
+// normalised targets come from the candidate's timeline (shared by the candidates with the same
+// previous wingbeat and clock); the current one is each candidate's (`beats`). Role indices follow src/wingbeat/targets.rs: per wing (left 0,
 // right 6) dihedral, sweep, arm twist, elbow, forearm twist, wrist; then tail bend, twist, spread.
 
 var<private> beat_duration: f32;   // T, s
@@ -13,6 +13,7 @@ var<private> beat_d2: f32;         // g2 downstroke fraction
 var<private> beat_blend: f32;      // t_b, s (0 without a previous wingbeat)
 var<private> beat_steps: u32;      // steps of this candidate's wingbeat
 var<private> beat_wind: vec3<f32>; // the candidate's own wind, m/s, world (added to the timeline's)
+var<private> beat_has_prev: bool;  // a previous wingbeat is blended in
 var<private> beat_up: array<f32, N_ROLES>;
 var<private> beat_down: array<f32, N_ROLES>;
 var<private> tgt_n: array<f32, N_ROLES>;   // normalised targets
@@ -114,7 +115,7 @@ fn blend_weight(tau: f32) -> vec2<f32> {
 
 // u(t) of E_u: the previous wingbeat's upstroke before t_i, the current one's after.
 fn is_upstroke(tau: f32, h: u32) -> bool {
-    if (params.has_prev == 1u && tau < 0.0) { return timeline_word(h, TIMELINE_PREV_UP) > 0.5; }
+    if (beat_has_prev && tau < 0.0) { return timeline_word(h, TIMELINE_PREV_UP) > 0.5; }
     return beat_is_upstroke(tau);
 }
 

@@ -31,11 +31,11 @@ struct StepParams {
     n_candidates: u32,
     steps: u32,
     step0: u32,
-    integrator: u32,          // 0 = semi-implicit Euler, 1 = RK4
+    integrator: u32,          // 0 = semi-implicit Euler, 1 = RK4 (flight batches: each candidate's own)
     dt: f32,
-    t0: f32,                  // s (flight batches: relative to the wingbeat's start t_i)
+    t0: f32,                  // s (flight batches: each candidate's own clock, beat_clock0)
     capacity: u32,
-    has_prev: u32,            // 1 when a previous wingbeat is blended in
+    _pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> model: ModelHeader;
@@ -77,16 +77,18 @@ struct Feather {
 @group(0) @binding(9) var<uniform> feather_table: array<Feather, MAX_FEATHERS>;
 // Polar curves (see Feather.polar), four words per element.
 @group(0) @binding(10) var<uniform> aero_vec4: array<vec4<f32>, MAX_AERO_VEC4>;
-// Candidate-independent values per half step h (time t0 + h dt/2), TIMELINE_STRIDE floats each:
-// the window of this dispatch's steps, from entry 2 step0 on.
-@group(0) @binding(11) var<uniform> timeline_vec4: array<vec4<f32>, TIMELINE_WINDOW_VEC4>;
+// The timelines' windows: values per half step h (time t0 + h dt/2) shared by the candidates of
+// one timeline, TIMELINE_STRIDE floats each; timeline k's window of this dispatch's steps (from
+// entry 2 step0 on) at k * TIMELINE_WINDOW_ENTRIES. Each candidate reads its own (beat_timeline).
+@group(0) @binding(11) var<storage, read> timelines: array<f32>;
 
-// Word k of timeline entry h.
+var<private> beat_timeline: u32; // the candidate's timeline
+
+// Word k of the candidate's timeline entry h.
 fn timeline_word(h: u32, k: u32) -> f32 {
-    let i = (h - 2u * params.step0) * TIMELINE_STRIDE + k;
-    return timeline_vec4[i / 4u][i % 4u];
+    return timelines[(beat_timeline * TIMELINE_WINDOW_ENTRIES + h - 2u * params.step0) * TIMELINE_STRIDE + k];
 }
-// Each candidate's decoded wingbeat: BEAT_STRIDE floats each.
+// Each candidate's decoded wingbeat and own setup: BEAT_STRIDE floats each (src/farm/layout.rs).
 @group(0) @binding(12) var<storage, read> beats: array<f32>;
 // Feature-major feather state between dispatches: value k of candidate c at k * capacity + c; k
 // runs over bend (N_SEGMENTS), twist (N_FEATHERS), bend_eq (N_SEGMENTS), twist_eq (N_FEATHERS).

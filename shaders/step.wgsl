@@ -14,6 +14,10 @@ var<private> v0: array<f32, MAX_NV>;
 var<private> acc_q: array<f32, MAX_NQ>;
 var<private> acc_v: array<f32, MAX_NV>;
 var<private> cand: u32;
+// The candidate's clock at step 0 (s) and integrator (0 = semi-implicit Euler, 1 = RK4): the
+// dispatch's, which a flight batch's `load_flight` replaces by the candidate's own.
+var<private> clock0: f32;
+var<private> scheme: u32;
 
 // Stage `forces`, per body: joint forces from outside (tau_in) minus viscous damping, external
 // forces cleared (a flight batch then adds aerodynamics and PD torques).
@@ -46,7 +50,7 @@ fn is_bad(x: f32, bound: f32) -> bool {
 // `derivative` (one inlined copy keeps the kernel small for drivers that compile it, e.g. llvmpipe).
 // h0 is the timeline entry at t (stage times t, t + dt/2, t + dt are entries h0, h0 + 1, h0 + 2).
 fn advance(t: f32, dt: f32, h0: u32) {
-    let rk4 = params.integrator == 1u;
+    let rk4 = scheme == 1u;
     if (rk4) { rk4_begin(); }
     let n_stages = select(1u, 4u, rk4);
     for (var k = 0u; k < n_stages; k++) {
@@ -73,13 +77,15 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
     cand = gid.x;
     if (cand >= params.n_candidates) { return; }
     if (status[cand] != STATUS_OK) { return; }
+    clock0 = params.t0;
+    scheme = params.integrator;
     load_state();
     load_flight();
     var done = 0u;
     for (var s = 0u; s < params.steps; s++) {
         let step = params.step0 + s;
         if (candidate_finished(step)) { break; }
-        let t = params.t0 + f32(step) * params.dt;
+        let t = clock0 + f32(step) * params.dt;
         advance(t, params.dt, 2u * step);
         set_prescribed(t + params.dt, false);
         done = s + 1u;

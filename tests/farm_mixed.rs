@@ -1,8 +1,9 @@
 //! Mixed batches: candidates that each carry their own setup (parameters, start state and
-//! feathers, wind with and without gusts, path, t_i and previous wingbeat) are scored in one call
-//! of the batch evaluator, and each point's score is bit-identical to the point scored alone
-//! (same backend), on the CPU and on the GPU backend. The optimizer's shared-setup call is the
-//! special case: it scores exactly as the same candidates in a mixed batch.
+//! feathers, wind with and without gusts, path, start time, t_i and previous wingbeat,
+//! integrator) are scored in one call of the batch evaluator — on the GPU in one device batch —
+//! and each point's score is bit-identical to the point scored alone (same backend), on the CPU
+//! and on the GPU backend. The optimizer's shared-setup call is the special case: it scores
+//! exactly as the same candidates in a mixed batch.
 //!
 //! The eagle at Δt = 2 ms (half the steps of the bundled 1 ms, to keep the test fast; whatever a
 //! point does, diverging included, must not depend on its neighbours). On the CPU every point is
@@ -51,8 +52,12 @@ struct Points {
 /// Kinds of points, cycling: 0 the flight as it is; 1 another start (speed, pitch) in a steady
 /// wind; 2 a gust; 3 the same gust on a steady wind; 4 bent feathers at the start; 5 a previous
 /// wingbeat blended in (t_i after the start) on another path; 6 another gust; 7 invalid
-/// parameters.
-const KINDS: usize = 8;
+/// parameters; 8 semi-implicit Euler (unstable at this Δt with the eagle's PD gains: these
+/// points diverge, and must do so at the same step in the same state alone); 9 a later start time (the gust of kind 2 read later, and a
+/// previous wingbeat on that clock).
+const KINDS: usize = 10;
+const INVALID: usize = 7;
+const EULER: usize = 8;
 
 impl Points {
     fn new() -> Self {
@@ -92,7 +97,7 @@ impl Points {
             for i in 0..N_PARAMS {
                 params.values[i] = u();
             }
-            if kind == 7 {
+            if kind == INVALID {
                 params.values[c % N_PARAMS] = 1.0 + u();
             }
             let mut start = p.flight.initial.clone();
@@ -130,11 +135,15 @@ impl Points {
                         gusts: vec![gust(0.0, [0.0, 0.0, -3.0])],
                     }
                 }
+                8 => opts.integrator = wingfarm::reference::Integrator::Euler,
+                9 => opts.wind.gusts = vec![gust(0.05, [0.0, 4.0, 0.0])],
                 _ => {}
             }
-            if kind == 5 {
+            match kind {
                 // Starts 0.03 s before its t_i, the previous wingbeat blended in.
-                start.t = 0.0;
+                5 => start.t = 0.0,
+                9 => start.t = 0.11,
+                _ => {}
             }
             p.params.push(params);
             p.starts.push(start);
@@ -150,7 +159,7 @@ impl Points {
 
     fn candidate(&self, c: usize) -> Candidate<'_> {
         let f = &self.flight;
-        let blended = self.kinds[c] == 5;
+        let blended = matches!(self.kinds[c], 5 | 9);
         Candidate {
             setup: BeatSetup {
                 flyer: &f.flyer,
@@ -158,7 +167,7 @@ impl Points {
                 start: &self.starts[c],
                 start_feathers: self.feathers[c].as_ref(),
                 prev: blended.then_some(&self.prev),
-                t_start: if blended { 0.03 } else { self.starts[c].t },
+                t_start: self.starts[c].t + if blended { 0.03 } else { 0.0 },
                 path: if blended { &self.other_path } else { &f.path },
                 weights: &f.flyer.weights,
             },
@@ -214,19 +223,26 @@ fn assert_kinds_scored(p: &Points, scores: &[Score]) {
         })
         .collect();
     eprintln!("ok points per kind: {ok:?}");
-    for kind in 0..KINDS - 1 {
+    for kind in (0..KINDS).filter(|&k| k != INVALID && k != EULER) {
         assert!(
             (0..N).any(|c| p.kinds[c] == kind && scores[c].is_ok()),
             "no point of kind {kind} ended ok"
         );
     }
     assert!(
-        (0..N).all(|c| (p.kinds[c] == 7)
+        (0..N).all(|c| (p.kinds[c] == INVALID)
             == matches!(
                 scores[c].status,
                 wingfarm::farm::ScoreStatus::Invalid { .. }
             )),
-        "exactly the points of kind 7 are invalid"
+        "exactly the points of kind {INVALID} are invalid"
+    );
+    assert!(
+        (0..N).filter(|&c| p.kinds[c] == EULER).all(|c| matches!(
+            scores[c].status,
+            wingfarm::farm::ScoreStatus::Diverged { step, .. } if step > 1
+        )),
+        "the Euler points run (and diverge) as Euler"
     );
 }
 
@@ -260,8 +276,11 @@ fn gpu_mixed_points_score_as_alone() {
     eprintln!("adapter: {} ({})", ctx.adapter.name, ctx.adapter.backend);
     let p = Points::new();
     let mut ev = BatchEvaluator::gpu(ctx);
+    ev.prepare(&p.candidate(0).setup, N).unwrap();
+    let before = ev.times.batches;
     let mixed = ev.evaluate_mixed(&p.candidates()).unwrap();
     assert_eq!(mixed.len(), N);
+    assert_eq!(ev.times.batches - before, 1, "every kind in one device batch");
     assert_kinds_scored(&p, &mixed);
     // Every point in two other batches: the batch reversed (another lane, workgroup and
     // neighbours) and the batch of its kind only (another batch size, step count and timeline

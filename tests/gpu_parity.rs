@@ -86,7 +86,7 @@ fn kinematics_and_dynamics_stages_match_f32_reference() {
             .map(|t| t.iter().map(|&x| x as f32).collect())
             .collect();
         batch.upload(&s32, Some(&t32));
-        let probes = batch.probe(n, 0.0, false).unwrap();
+        let probes = batch.probe(n, 0.0).unwrap();
         let mech = Mechanism::<f32>::new(&model);
         let mut ws = Workspace::new(&mech);
         let mech64 = Mechanism::<f64>::new(&model);

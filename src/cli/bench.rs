@@ -97,6 +97,7 @@ fn diff(a: &BatchTimes, b: &BatchTimes) -> BatchTimes {
         readback: a.readback - b.readback,
         host: a.host - b.host,
         dispatches: a.dispatches - b.dispatches,
+        batches: a.batches - b.batches,
     }
 }
 

@@ -132,7 +132,7 @@ impl Score {
     pub(crate) fn diverged(end: State<f64>, step: usize, t: f64) -> Self {
         Self {
             status: ScoreStatus::Diverged { step, t },
-            terms: infinite_terms(),
+            terms: ObjectiveTerms::INFINITE,
             energy: f64::INFINITY,
             end,
             end_trunk: nan_trunk(),
@@ -144,25 +144,13 @@ impl Score {
     pub(crate) fn invalid(setup: &BeatSetup<'_>, reason: String) -> Self {
         Self {
             status: ScoreStatus::Invalid { reason },
-            terms: infinite_terms(),
+            terms: ObjectiveTerms::INFINITE,
             energy: f64::INFINITY,
             end: setup.start.clone(),
             end_trunk: nan_trunk(),
             end_feathers: None,
             steps: 0,
         }
-    }
-}
-
-fn infinite_terms() -> ObjectiveTerms {
-    let inf = f64::INFINITY;
-    ObjectiveTerms {
-        p: inf,
-        v: inf,
-        q: inf,
-        omega: inf,
-        u: inf,
-        b: inf,
     }
 }
 
@@ -313,8 +301,9 @@ impl BatchEvaluator {
     }
 
     /// Scores candidates that each carry their own setup, in order (see the module docs). On the
-    /// GPU, candidates of one flyer and time step share kernels and, where they share a timeline,
-    /// dispatches.
+    /// GPU, candidates of one flyer and time step share kernels and device batches (up to the
+    /// kernels' capacity and [`MAX_TIMELINES`](crate::farm::layout::MAX_TIMELINES) distinct
+    /// timelines each: see [`GpuFlight`]).
     pub fn evaluate_mixed(&mut self, cands: &[Candidate<'_>]) -> Result<Vec<Score>, EvalError> {
         if let Backend::Cpu(p) = &self.backend {
             let (p, clock) = (*p, std::time::Instant::now());

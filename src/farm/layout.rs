@@ -34,23 +34,30 @@ pub const MAX_FEATHER_SEGMENTS: usize = 8;
 /// Most feather groups (spread rules) and overlap sets.
 pub const MAX_GROUPS: usize = 16;
 pub const MAX_SETS: usize = 16;
-/// Floats per entry of the timeline (candidate-independent values per half step): wind (3),
-/// the previous wingbeat's upstroke flag (1), 4 padding, its normalised targets n (15) and rates
-/// ṅ (15), 2 padding.
+/// Floats per entry of a timeline (values per half step shared by the candidates that share the
+/// timeline): wind (3), the previous wingbeat's upstroke flag (1), 4 padding, its normalised
+/// targets n (15) and rates ṅ (15), 2 padding.
 pub const TIMELINE_STRIDE: usize = 40;
-/// Steps one dispatch of a flight batch spans: the device holds the timeline of those steps
-/// (2·TIMELINE_WINDOW_STEPS + 1 entries) in a uniform buffer, written before each dispatch.
+/// Steps one dispatch of a flight batch spans: the device holds the window of each timeline over
+/// those steps (2·TIMELINE_WINDOW_STEPS + 1 entries), written before each dispatch.
 pub const TIMELINE_WINDOW_STEPS: usize = 64;
-/// Floats of the timeline window.
-pub const TIMELINE_WINDOW_WORDS: usize = (2 * TIMELINE_WINDOW_STEPS + 1) * TIMELINE_STRIDE;
+/// Entries of one timeline's window.
+pub const TIMELINE_WINDOW_ENTRIES: usize = 2 * TIMELINE_WINDOW_STEPS + 1;
+/// Floats of one timeline's window.
+pub const TIMELINE_WINDOW_WORDS: usize = TIMELINE_WINDOW_ENTRIES * TIMELINE_STRIDE;
+/// Most distinct timelines one dispatch holds (each candidate names its own,
+/// [`BEAT_TIMELINE`]); a batch with more is split.
+pub const MAX_TIMELINES: usize = 64;
 pub const TIMELINE_WIND: usize = 0;
 pub const TIMELINE_PREV_UP: usize = 3;
 pub const TIMELINE_PREV_N: usize = 8;
 pub const TIMELINE_PREV_ND: usize = 8 + N_ROLES;
-/// Floats per candidate of the decoded wingbeat: duration T (s), d1, d2, t_b (s), steps (as
-/// f32), the candidate's own wind w_c (3, m/s, world: the kernel's wind is the timeline's plus
-/// w_c, see [`crate::farm::gpu::GpuFlight`]), u^u (15), u^d (15), 2 padding.
-pub const BEAT_STRIDE: usize = 40;
+/// Floats per candidate of the decoded wingbeat and its own setup: duration T (s), d1, d2, t_b
+/// (s), steps (as f32), the candidate's own wind w_c (3, m/s, world: the kernel's wind is its
+/// timeline's plus w_c, see [`crate::farm::gpu::GpuFlight`]), u^u (15), u^d (15), its clock at
+/// step 0 (τ₀ = t₀ − t_i, s), its timeline's index, whether a previous wingbeat is blended in
+/// (0/1), its integrator (0 = semi-implicit Euler, 1 = RK4), 2 padding; the integers as f32.
+pub const BEAT_STRIDE: usize = 44;
 pub const BEAT_DURATION: usize = 0;
 pub const BEAT_D1: usize = 1;
 pub const BEAT_D2: usize = 2;
@@ -59,6 +66,10 @@ pub const BEAT_STEPS: usize = 4;
 pub const BEAT_WIND: usize = 5;
 pub const BEAT_UP: usize = 8;
 pub const BEAT_DOWN: usize = 8 + N_ROLES;
+pub const BEAT_CLOCK0: usize = 8 + 2 * N_ROLES;
+pub const BEAT_TIMELINE: usize = BEAT_CLOCK0 + 1;
+pub const BEAT_HAS_PREV: usize = BEAT_CLOCK0 + 2;
+pub const BEAT_INTEGRATOR: usize = BEAT_CLOCK0 + 3;
 /// Floats per candidate of the objective accumulator: ∫|ω|dt, max|ω|, ∫τ²u dt (left, right),
 /// max τ²u (left, right), Σ_j ∫b_j² dt, 1 padding (src/objective/terms.rs).
 pub const OBJECTIVE_STRIDE: usize = 8;
@@ -192,16 +203,16 @@ pub struct StepParams {
     pub steps: u32,
     /// Index of the first step of this dispatch since the start of the batch.
     pub step0: u32,
-    /// 0 = semi-implicit Euler, 1 = RK4.
+    /// 0 = semi-implicit Euler, 1 = RK4 (flight batches: each candidate's own,
+    /// [`BEAT_INTEGRATOR`]).
     pub integrator: u32,
     /// Time step, s.
     pub dt: f32,
-    /// Time at step 0, s (flight batches: relative to the current wingbeat's start t_i).
+    /// Time at step 0, s (flight batches: each candidate's own clock, [`BEAT_CLOCK0`]).
     pub t0: f32,
     /// Candidates the buffers hold (stride of the feature-major feather state).
     pub capacity: u32,
-    /// 1 when a previous wingbeat is blended in (flight batches).
-    pub has_prev: u32,
+    pub _pad: u32,
 }
 
 /// One feather of a flight batch (src/aero/feathers.rs `Feather`), body frame of its link.
@@ -270,7 +281,7 @@ pub fn wgsl_prelude(workgroup_size: u32) -> String {
          const MAX_FEATHER_SEGMENTS: u32 = {MAX_FEATHER_SEGMENTS}u;\n\
          const MAX_FEATHERS: u32 = {MAX_FEATHERS}u;\n\
          const MAX_AERO_VEC4: u32 = {}u;\n\
-         const TIMELINE_WINDOW_VEC4: u32 = {}u;\n\
+         const TIMELINE_WINDOW_ENTRIES: u32 = {TIMELINE_WINDOW_ENTRIES}u;\n\
          const MAX_GROUPS: u32 = {MAX_GROUPS}u;\n\
          const MAX_SETS: u32 = {MAX_SETS}u;\n\
          const N_ROLES: u32 = {N_ROLES}u;\n\
@@ -285,7 +296,6 @@ pub fn wgsl_prelude(workgroup_size: u32) -> String {
          const DOWNSTROKE_FRACTION_MAX: f32 = {DOWNSTROKE_FRACTION_MAX:?};\n\
          const NORMAL_INCIDENCE_EPS: f32 = {NORMAL_INCIDENCE_EPS:?};\n",
         MAX_AERO_WORDS / 4,
-        TIMELINE_WINDOW_WORDS / 4
     )
 }
 

@@ -320,8 +320,6 @@ impl Sweep {
     }
 }
 
-/// `flyer` with every body's mass and inertia × `s` (its model named apart, so that its GPU
-/// kernels are its own).
 /// Sets a free root's initial orientation (roll, pitch replaced, yaw kept: R = Rz·Ry·Rx) and
 /// velocity (speed along the direction of motion, climb angle above the horizontal with the
 /// heading kept; otherwise the world velocity kept), angles in radians.

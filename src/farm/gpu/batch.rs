@@ -10,7 +10,7 @@ use super::context::{GpuContext, GpuError};
 use super::pipeline_cache::DiskPipelineCache;
 use super::shaders::batch_module_source_with;
 use crate::farm::layout::{
-    BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
+    BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV, MAX_TIMELINES,
     OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
     TIMELINE_WINDOW_WORDS, WORKGROUP_SIZE, WORKGROUP_SIZE_CPU, pack_model,
 };
@@ -42,14 +42,14 @@ pub struct Probe {
 
 /// The device buffers of a flight batch.
 struct FlightBuffers {
-    /// The window of the timeline a dispatch reads (uniform).
+    /// The windows of the timelines a dispatch reads ([`MAX_TIMELINES`] windows).
     timeline: wgpu::Buffer,
-    /// The whole timeline of the current batch, host side.
-    timeline_host: std::sync::Mutex<Vec<f32>>,
+    /// The whole timelines of the current batch, host side.
+    timeline_host: std::sync::Mutex<Vec<Vec<f32>>>,
     beats: wgpu::Buffer,
     feather_state: wgpu::Buffer,
     objective: wgpu::Buffer,
-    /// Half steps the timeline holds.
+    /// Half steps a timeline holds.
     timeline_entries: usize,
     n_segments: usize,
     n_feathers: usize,
@@ -273,13 +273,8 @@ impl GpuBatch {
             let entries = 2 * max_steps.max(CALIBRATION_STEPS as usize) + 1;
             let (ns, nf) = (pack.n_segments, pack.n_feathers());
             FlightBuffers {
-                timeline: device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("timeline window"),
-                    size: (TIMELINE_WINDOW_WORDS * f) as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }),
-                timeline_host: std::sync::Mutex::new(vec![0.0; entries * TIMELINE_STRIDE]),
+                timeline: storage(&device, "timeline windows", MAX_TIMELINES * TIMELINE_WINDOW_WORDS * f),
+                timeline_host: std::sync::Mutex::new(Vec::new()),
                 beats: storage(&device, "beats", capacity * BEAT_STRIDE * f),
                 feather_state: storage(&device, "feather state", capacity * 2 * (ns + nf) * f),
                 objective: storage(&device, "objective", capacity * OBJECTIVE_STRIDE * f),
@@ -317,19 +312,14 @@ impl GpuBatch {
                 read_write(8),
                 layout_entry(9, Uniform),
                 layout_entry(10, Uniform),
-                layout_entry(11, Uniform),
+                read_only(11),
                 read_only(12),
                 read_write(13),
                 read_write(14),
             ],
         });
         let dummy = [
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("no timeline"),
-                size: (TIMELINE_WINDOW_WORDS * f) as u64,
-                usage: wgpu::BufferUsages::UNIFORM,
-                mapped_at_creation: false,
-            }),
+            storage(&device, "no timeline", 16),
             storage(&device, "no beats", 16),
             storage(&device, "no feather state", 16),
             storage(&device, "no objective", 16),
@@ -424,18 +414,22 @@ impl GpuBatch {
             q: model.neutral_q().iter().map(|&x| x as f32).collect(),
             v: vec![0.0; model.nv],
         };
-        if let Some(fb) = &self.flight {
-            // A neutral wingbeat (all parameters 0.5 of a 0.2–0.5 s beat) in still air.
-            let mut beat = vec![0.5f32; BEAT_STRIDE];
-            beat[crate::farm::layout::BEAT_DURATION] = 0.35;
-            beat[crate::farm::layout::BEAT_BLEND] = 0.0;
-            beat[crate::farm::layout::BEAT_STEPS] = CALIBRATION_STEPS as f32;
-            let w = crate::farm::layout::BEAT_WIND;
-            beat[w..w + 3].fill(0.0);
-            let timeline = vec![0f32; fb.timeline_entries * TIMELINE_STRIDE];
-            self.upload_flight(&beat, &timeline);
-        }
         for (k, integrator) in [Integrator::Euler, Integrator::Rk4].into_iter().enumerate() {
+            if let Some(fb) = &self.flight {
+                // A neutral wingbeat (all parameters 0.5 of a 0.2–0.5 s beat) in still air.
+                use crate::farm::layout as l;
+                let mut beat = vec![0.5f32; BEAT_STRIDE];
+                beat[l::BEAT_DURATION] = 0.35;
+                beat[l::BEAT_BLEND] = 0.0;
+                beat[l::BEAT_STEPS] = CALIBRATION_STEPS as f32;
+                beat[l::BEAT_WIND..l::BEAT_WIND + 3].fill(0.0);
+                beat[l::BEAT_CLOCK0] = 0.0;
+                beat[l::BEAT_TIMELINE] = 0.0;
+                beat[l::BEAT_HAS_PREV] = 0.0;
+                beat[l::BEAT_INTEGRATOR] = integrator as u32 as f32;
+                let timeline = vec![0f32; fb.timeline_entries * TIMELINE_STRIDE];
+                self.upload_flight(&beat, vec![timeline]);
+            }
             self.upload(std::slice::from_ref(&rest), None);
             self.reset_flight(1, None);
             let asked = if self.flight.is_some() {
@@ -443,7 +437,7 @@ impl GpuBatch {
             } else {
                 CALIBRATION_STEPS
             };
-            self.dispatch_steps(1, asked, 0, 1e-7, 0.0, integrator, false);
+            self.dispatch_steps(1, asked, 0, 1e-7, 0.0, integrator);
             let done = self.read_u32(&self.progress, 1)?[0];
             self.max_steps[k] = if done >= asked {
                 asked
@@ -527,15 +521,22 @@ impl GpuBatch {
         dt: f32,
         t0: f32,
         integrator: Integrator,
-        has_prev: bool,
     ) {
         if let Some(fb) = &self.flight {
-            // This dispatch's timeline window: entries 2·step0 ..= 2·(step0 + steps).
+            // This dispatch's window of each timeline: entries 2·step0 ..= 2·(step0 + steps),
+            // timeline k's at k·TIMELINE_WINDOW_WORDS.
             let host = fb.timeline_host.lock().expect("not poisoned");
             let from = 2 * step0 as usize * TIMELINE_STRIDE;
-            let to = ((2 * (step0 + steps) as usize + 1) * TIMELINE_STRIDE).min(host.len());
-            self.queue
-                .write_buffer(&fb.timeline, 0, bytemuck::cast_slice(&host[from..to]));
+            let to = (2 * (step0 + steps) as usize + 1) * TIMELINE_STRIDE;
+            let mut windows = vec![0f32; host.len() * TIMELINE_WINDOW_WORDS];
+            for (k, timeline) in host.iter().enumerate() {
+                let part = &timeline[from.min(timeline.len())..to.min(timeline.len())];
+                windows[k * TIMELINE_WINDOW_WORDS..][..part.len()].copy_from_slice(part);
+            }
+            if !windows.is_empty() {
+                self.queue
+                    .write_buffer(&fb.timeline, 0, bytemuck::cast_slice(&windows));
+            }
         }
         self.dispatch(
             &self.step_pipeline,
@@ -547,7 +548,7 @@ impl GpuBatch {
                 dt,
                 t0,
                 capacity: self.capacity as u32,
-                has_prev: u32::from(has_prev),
+                _pad: 0,
             },
         );
     }
@@ -571,15 +572,16 @@ impl GpuBatch {
             t0,
             integrator,
             steps_per_dispatch,
-            false,
             &|_| steps,
         )
         .map(|_| ())
     }
 
     /// [`GpuBatch::run`] where candidate c must complete `expected(c)` steps (a flight batch's
-    /// candidates stop at their own wingbeat's end), with or without a blended previous wingbeat.
-    /// Returns the number of dispatches.
+    /// candidates stop at their own wingbeat's end). A flight batch's candidates integrate with
+    /// their own schemes ([`BEAT_INTEGRATOR`](crate::farm::layout::BEAT_INTEGRATOR)):
+    /// `integrator` is then the costliest of them, which sizes the dispatches. Returns the number
+    /// of dispatches.
     pub fn run_until(
         &self,
         n: usize,
@@ -588,7 +590,6 @@ impl GpuBatch {
         t0: f32,
         integrator: Integrator,
         steps_per_dispatch: u32,
-        has_prev: bool,
         expected: &dyn Fn(usize) -> u32,
     ) -> Result<u32, GpuError> {
         if integrator == Integrator::Rk2 {
@@ -603,7 +604,7 @@ impl GpuBatch {
         let mut dispatches = 0;
         while done < steps {
             let k = per.min(steps - done);
-            self.dispatch_steps(n, k, done, dt, t0, integrator, has_prev);
+            self.dispatch_steps(n, k, done, dt, t0, integrator);
             done += k;
             dispatches += 1;
         }
@@ -627,16 +628,21 @@ impl GpuBatch {
         self.flight.as_ref().map_or(0, |f| f.timeline_entries)
     }
 
-    /// Uploads a flight batch's per-candidate beats (`BEAT_STRIDE` words each) and the timeline
-    /// (`TIMELINE_STRIDE` words per half step, at most [`GpuBatch::timeline_entries`]).
-    pub fn upload_flight(&self, beats: &[f32], timeline: &[f32]) {
+    /// Uploads a flight batch's per-candidate beats (`BEAT_STRIDE` words each, naming their
+    /// timeline) and its timelines (at most [`MAX_TIMELINES`], each `TIMELINE_STRIDE` words per
+    /// half step, at most [`GpuBatch::timeline_entries`]).
+    pub fn upload_flight(&self, beats: &[f32], timelines: Vec<Vec<f32>>) {
         let fb = self.flight.as_ref().expect("a flight batch");
         assert!(beats.len() <= self.capacity * BEAT_STRIDE);
-        assert!(timeline.len() <= fb.timeline_entries * TIMELINE_STRIDE);
+        assert!(timelines.len() <= MAX_TIMELINES);
+        assert!(
+            timelines
+                .iter()
+                .all(|t| t.len() <= fb.timeline_entries * TIMELINE_STRIDE)
+        );
         self.queue
             .write_buffer(&fb.beats, 0, bytemuck::cast_slice(beats));
-        let mut host = fb.timeline_host.lock().expect("not poisoned");
-        host[..timeline.len()].copy_from_slice(timeline);
+        *fb.timeline_host.lock().expect("not poisoned") = timelines;
     }
 
     /// Sets the first `n` candidates' feathers to `start` (bend per segment, twist per feather;
@@ -766,8 +772,9 @@ impl GpuBatch {
     }
 
     /// Runs the kinematics, force and dynamics stages once at the uploaded states and time `t`
-    /// (flight batches: timeline entry 0, with or without the previous wingbeat).
-    pub fn probe(&self, n: usize, t: f32, has_prev: bool) -> Result<Vec<Probe>, GpuError> {
+    /// (flight batches: each candidate's timeline entry 0, with or without the previous wingbeat
+    /// as its beat words say).
+    pub fn probe(&self, n: usize, t: f32) -> Result<Vec<Probe>, GpuError> {
         self.dispatch(
             self.probe_pipeline.get_or_init(|| {
                 compute_pipeline(
@@ -782,7 +789,6 @@ impl GpuBatch {
                 n_candidates: n as u32,
                 t0: t,
                 capacity: self.capacity as u32,
-                has_prev: u32::from(has_prev),
                 ..StepParams::zeroed()
             },
         );

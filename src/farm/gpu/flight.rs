@@ -7,13 +7,16 @@
 //! and finalize the six terms against each candidate's merging path in f64 exactly as the
 //! reference does.
 //!
-//! Mixed batches: candidates of one flyer and time step carry their own setup. Those that share
-//! a timeline ([`same_timeline`]: integrator, start time and t_i, previous wingbeat, and either no
-//! gusts or the very same wind) run in one dispatch sequence; the others in consecutive ones.
-//! The kernel's wind is the timeline's plus the candidate's own `w_c`: a wind without gusts is
-//! all `w_c` (the timeline holds −0.0, the identity of f32 addition), a wind with gusts is all
-//! timeline (`w_c` = −0.0). Either way a candidate sees exactly the f32 wind it would see alone,
-//! so its score does not depend on its neighbours.
+//! Mixed batches: candidates of one flyer and time step carry their own setup — parameters, start
+//! state, feathers, steady wind, path, clock, integrator — in their beat words, and what varies in
+//! time in a timeline: the gusts and the previous wingbeat's targets per half step. Candidates
+//! whose timelines are equal ([`same_timeline`]: the same gusts read at the same times, the same
+//! previous wingbeat on the same clock) share one; a dispatch holds up to [`MAX_TIMELINES`] of
+//! them, so a batch of points that differ in everything runs in one dispatch sequence per
+//! [`MAX_TIMELINES`] distinct timelines. The kernel's wind is the timeline's gusts (−0.0, the
+//! identity of f32 addition, without gusts) plus the candidate's own steady wind `w_c`: a
+//! candidate sees exactly the f32 wind it would see alone, so its score does not depend on its
+//! neighbours.
 //!
 //! Precision: the kernels are f32. Each start state is uploaded with the trunk moved to the
 //! origin (the dynamics are invariant to a translation: uniform gravity and wind, no ground), so
@@ -24,7 +27,10 @@ use nalgebra::Vector3;
 use super::batch::{BuildTimes, GpuBatch};
 use super::context::{GpuContext, GpuError};
 use crate::farm::evaluator::{BeatSetup, Candidate, Score, ScoreStatus, invalid_reason};
-use crate::farm::layout::{BEAT_STRIDE, BEAT_WIND, OBJECTIVE_STRIDE, STATUS_OK};
+use crate::farm::layout::{
+    BEAT_CLOCK0, BEAT_HAS_PREV, BEAT_INTEGRATOR, BEAT_STRIDE, BEAT_TIMELINE, BEAT_WIND,
+    MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK,
+};
 use crate::farm::pack_flight::{
     FlightPack, beat_steps, beat_words, pack_flyer, timeline_words_with,
 };
@@ -62,6 +68,8 @@ pub struct BatchTimes {
     pub host: f64,
     /// Kernel dispatches.
     pub dispatches: u64,
+    /// Device batches (each a sequence of dispatches over the same candidates).
+    pub batches: u64,
 }
 
 /// The kernels integrate with semi-implicit Euler or RK4 only (the integrator codes of
@@ -161,33 +169,37 @@ impl GpuFlight {
     }
 
     /// Scores candidates that each carry their own setup (all of this flyer and time step: see
-    /// [`Self::fits`]), in order. Candidates sharing a timeline run together in device batches of
-    /// up to the capacity; see the module docs.
+    /// [`Self::fits`]), in order: in device batches of up to the capacity and [`MAX_TIMELINES`]
+    /// distinct timelines; see the module docs.
     pub fn evaluate_mixed(
         &mut self,
         cands: &[Candidate<'_>],
         times: &mut BatchTimes,
     ) -> Result<Vec<Score>, GpuError> {
-        // Groups of candidates sharing a timeline, each in the order given.
-        let mut groups: Vec<Vec<usize>> = Vec::new();
-        for (i, c) in cands.iter().enumerate() {
-            match groups
-                .iter_mut()
-                .find(|g| same_timeline(&cands[g[0]].setup, &c.setup))
-            {
-                Some(g) => g.push(i),
-                None => groups.push(vec![i]),
-            }
-        }
+        let (_, timeline) = timelines_of(cands);
+        // Candidates of one timeline next to each other (stable), then cut into device batches.
+        let mut order: Vec<usize> = (0..cands.len()).collect();
+        order.sort_by_key(|&i| timeline[i]);
         let mut out: Vec<Option<Score>> = vec![None; cands.len()];
-        for g in &groups {
-            for chunk in g.chunks(self.capacity) {
-                let batch: Vec<Candidate<'_>> = chunk.iter().map(|&i| cands[i]).collect();
-                let scores = self.evaluate_chunk(&batch, times)?;
-                for (&i, s) in chunk.iter().zip(scores) {
-                    out[i] = Some(s);
+        let mut start = 0;
+        while start < order.len() {
+            let mut end = start;
+            let mut distinct = 0;
+            while end < order.len() && end - start < self.capacity {
+                let new = end == start || timeline[order[end]] != timeline[order[end - 1]];
+                if new && distinct == MAX_TIMELINES {
+                    break;
                 }
+                distinct += usize::from(new);
+                end += 1;
             }
+            let chunk = &order[start..end];
+            let batch: Vec<Candidate<'_>> = chunk.iter().map(|&i| cands[i]).collect();
+            let scores = self.evaluate_chunk(&batch, times)?;
+            for (&i, s) in chunk.iter().zip(scores) {
+                out[i] = Some(s);
+            }
+            start = end;
         }
         Ok(out
             .into_iter()
@@ -195,59 +207,62 @@ impl GpuFlight {
             .collect())
     }
 
-    /// One device batch of candidates sharing a timeline.
+    /// One device batch: at most the capacity and [`MAX_TIMELINES`] distinct timelines.
     fn evaluate_chunk(
         &mut self,
         cands: &[Candidate<'_>],
         times: &mut BatchTimes,
     ) -> Result<Vec<Score>, GpuError> {
         let clock = std::time::Instant::now();
+        times.batches += 1;
         let shared = &cands[0].setup;
-        gpu_integrator(shared)?;
         let model = &shared.flyer.model;
         let config = shared.flyer.wingbeat.as_ref().ok_or_else(|| {
             GpuError::Unsupported(format!("{}: no [wingbeat] section", model.name))
         })?;
         let dt = shared.opts.dt;
-        let t0 = shared.start.t;
+        for cand in cands {
+            gpu_integrator(&cand.setup)?;
+        }
+        let (reps, slot) = timelines_of(cands);
         // Invalid candidates are not simulated: a neutral stand-in keeps the batch dense.
         let neutral = WingbeatParams::neutral();
-        let valid: Vec<bool> = cands
-            .iter()
-            .map(|c| invalid_reason(c.params).is_none())
-            .collect();
         let mut words = vec![0f32; cands.len() * BEAT_STRIDE];
         let mut steps = Vec::with_capacity(cands.len());
         for (c, cand) in cands.iter().enumerate() {
-            let p = if valid[c] { cand.params } else { &neutral };
-            let (n, t_b) = beat_steps(config, shared.prev, p, t0, shared.t_start, dt);
+            let setup = &cand.setup;
+            let p = if invalid_reason(cand.params).is_none() {
+                cand.params
+            } else {
+                &neutral
+            };
+            let (n, t_b) = beat_steps(config, setup.prev, p, setup.start.t, setup.t_start, dt);
             let w = &mut words[c * BEAT_STRIDE..(c + 1) * BEAT_STRIDE];
             beat_words(&Beat::new(p, config), t_b, n, w);
-            let own = own_wind(&cand.setup);
-            w[BEAT_WIND..BEAT_WIND + 3].copy_from_slice(&own);
+            w[BEAT_WIND..BEAT_WIND + 3].copy_from_slice(&setup.opts.wind.uniform.map(|x| x as f32));
+            w[BEAT_CLOCK0] = (setup.start.t - setup.t_start) as f32;
+            w[BEAT_TIMELINE] = slot[c] as f32;
+            w[BEAT_HAS_PREV] = if setup.prev.is_some() { 1.0 } else { 0.0 };
+            w[BEAT_INTEGRATOR] = setup.opts.integrator as u32 as f32;
             steps.push(n);
         }
         let max_steps = *steps.iter().max().unwrap_or(&1);
-        let wind = if shared.opts.wind.gusts.is_empty() {
-            None
+        let mut timelines = Vec::with_capacity(reps.len());
+        for (k, &r) in reps.iter().enumerate() {
+            let setup = &cands[r].setup;
+            let longest = (0..cands.len())
+                .filter(|&c| slot[c] == k)
+                .map(|c| steps[c])
+                .max()
+                .unwrap_or(1);
+            timelines.push(timeline_of(setup, config, longest)?);
+        }
+        // Dispatches sized for the costliest scheme of the chunk.
+        let integrator = if cands.iter().any(|c| c.setup.opts.integrator == Integrator::Rk4) {
+            Integrator::Rk4
         } else {
-            Some(
-                shared
-                    .opts
-                    .wind
-                    .compile::<f64>()
-                    .map_err(|e| GpuError::Unsupported(e.to_string()))?,
-            )
+            Integrator::Euler
         };
-        let prev = shared.prev.map(|p| Beat::<f64>::new(p, config));
-        let timeline = timeline_words_with(
-            wind.as_ref(),
-            prev.as_ref(),
-            t0,
-            shared.t_start,
-            dt,
-            max_steps,
-        );
 
         // Each start state with its free root moved to the origin.
         let offsets: Vec<Vector3<f64>> = cands.iter().map(|c| root_offset(&c.setup)).collect();
@@ -264,7 +279,7 @@ impl GpuFlight {
             .collect();
         let n = cands.len();
         self.batch.upload(&starts, None);
-        self.batch.upload_flight(&words, &timeline);
+        self.batch.upload_flight(&words, timelines);
         let c32 = |v: &Vec<f64>| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
         let feathers: Vec<Option<(Vec<f32>, Vec<f32>)>> = cands
             .iter()
@@ -283,10 +298,9 @@ impl GpuFlight {
             n,
             max_steps as u32,
             dt as f32,
-            (t0 - shared.t_start) as f32,
-            shared.opts.integrator,
+            0.0, // each candidate's clock is its own (BEAT_CLOCK0)
+            integrator,
             STEPS_PER_DISPATCH,
-            shared.prev.is_some(),
             &|c| steps[c] as u32,
         )? as u64;
         times.dispatch += clock.elapsed().as_secs_f64();
@@ -305,7 +319,7 @@ impl GpuFlight {
                 scores.push(Score::invalid(setup, reason));
                 continue;
             }
-            let t1 = t0 + b.steps as f64 * dt;
+            let t1 = setup.start.t + b.steps as f64 * dt;
             let mut end: State<f64> = b.state.cast();
             end.t = t1;
             for k in 0..3 {
@@ -360,28 +374,75 @@ impl GpuFlight {
     }
 }
 
-/// Whether candidates of `a` and `b` (one flyer and time step) can share a timeline: the same
-/// integrator, start time and t_i, previous wingbeat, and either both winds without gusts (each
-/// candidate's steady wind is its own, [`own_wind`]) or the same wind.
+/// Whether candidates of `a` and `b` (one flyer and time step) have equal timelines
+/// ([`timeline_of`]): their gusts are the same and read at the same times (the same start time),
+/// or neither has gusts; and neither has a previous wingbeat, or both the same one on the same
+/// clock (start time and t_i). Their steady winds, integrators and everything else are their own.
 pub fn same_timeline(a: &BeatSetup<'_>, b: &BeatSetup<'_>) -> bool {
-    let bits = |p: Option<&WingbeatParams>| p.map(|p| p.values.map(f64::to_bits));
-    let (wa, wb) = (&a.opts.wind, &b.opts.wind);
-    a.opts.integrator == b.opts.integrator
-        && a.start.t.to_bits() == b.start.t.to_bits()
-        && a.t_start.to_bits() == b.t_start.to_bits()
-        && bits(a.prev) == bits(b.prev)
-        && ((wa.gusts.is_empty() && wb.gusts.is_empty()) || wa == wb)
+    let same_t = |x: f64, y: f64| x.to_bits() == y.to_bits();
+    let (ga, gb) = (&a.opts.wind.gusts, &b.opts.wind.gusts);
+    let gusts = (ga.is_empty() && gb.is_empty()) || (ga == gb && same_t(a.start.t, b.start.t));
+    let prev = match (a.prev, b.prev) {
+        (None, None) => true,
+        (Some(p), Some(q)) => {
+            p.values.map(f64::to_bits) == q.values.map(f64::to_bits)
+                && same_t(a.start.t, b.start.t)
+                && same_t(a.t_start, b.t_start)
+        }
+        _ => false,
+    };
+    gusts && prev
 }
 
-/// The candidate's own wind w_c (m/s, world, f32): its steady wind when it has no gusts, else
-/// −0.0 (the wind is then all in the timeline).
-fn own_wind(setup: &BeatSetup<'_>) -> [f32; 3] {
-    let w = &setup.opts.wind;
-    if w.gusts.is_empty() {
-        w.uniform.map(|x| x as f32)
-    } else {
-        [-0.0; 3]
+/// The distinct timelines of `cands` (the index of the first candidate with each, in order of
+/// appearance) and each candidate's (an index into the first list).
+fn timelines_of(cands: &[Candidate<'_>]) -> (Vec<usize>, Vec<usize>) {
+    let mut reps: Vec<usize> = Vec::new();
+    let mut of = Vec::with_capacity(cands.len());
+    for (i, c) in cands.iter().enumerate() {
+        match reps
+            .iter()
+            .position(|&r| same_timeline(&cands[r].setup, &c.setup))
+        {
+            Some(k) => of.push(k),
+            None => {
+                of.push(reps.len());
+                reps.push(i);
+            }
+        }
     }
+    (reps, of)
+}
+
+/// The timeline of `setup` over `steps` steps from its start: its gusts (the wind less its steady
+/// part, which is each candidate's own) and its previous wingbeat's targets.
+fn timeline_of(
+    setup: &BeatSetup<'_>,
+    config: &crate::wingbeat::WingbeatConfig,
+    steps: usize,
+) -> Result<Vec<f32>, GpuError> {
+    let w = &setup.opts.wind;
+    let gusts = if w.gusts.is_empty() {
+        None
+    } else {
+        let only = crate::aero::WindSpec {
+            uniform: [0.0; 3],
+            gusts: w.gusts.clone(),
+        };
+        Some(
+            only.compile::<f64>()
+                .map_err(|e| GpuError::Unsupported(e.to_string()))?,
+        )
+    };
+    let prev = setup.prev.map(|p| Beat::<f64>::new(p, config));
+    Ok(timeline_words_with(
+        gusts.as_ref(),
+        prev.as_ref(),
+        setup.start.t,
+        setup.t_start,
+        setup.opts.dt,
+        steps,
+    ))
 }
 
 /// The translation coordinates of a free root (zero for other roots): the device runs the

@@ -11,7 +11,8 @@
 use std::fmt::Write;
 
 use crate::farm::layout::{
-    JOINT_FIXED, JOINT_FREE, JOINT_PLANAR, JOINT_PRISMATIC, JOINT_REVOLUTE, LayoutError, pack_model,
+    BEAT_CLOCK0, BEAT_DOWN, BEAT_HAS_PREV, BEAT_INTEGRATOR, BEAT_TIMELINE, BEAT_UP, JOINT_FIXED,
+    JOINT_FREE, JOINT_PLANAR, JOINT_PRISMATIC, JOINT_REVOLUTE, LayoutError, pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
 use crate::model::{Actuation, JointKind, Model};
@@ -278,9 +279,13 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
         bw + 2
     );
     for r in 0..N_ROLES {
-        line!("    beat_up[{r}] = beats[o + {}u];", 8 + r);
-        line!("    beat_down[{r}] = beats[o + {}u];", 8 + N_ROLES + r);
+        line!("    beat_up[{r}] = beats[o + {}u];", BEAT_UP + r);
+        line!("    beat_down[{r}] = beats[o + {}u];", BEAT_DOWN + r);
     }
+    line!("    clock0 = beats[o + {BEAT_CLOCK0}u];");
+    line!("    beat_timeline = u32(beats[o + {BEAT_TIMELINE}u]);");
+    line!("    beat_has_prev = beats[o + {BEAT_HAS_PREV}u] > 0.5;");
+    line!("    scheme = u32(beats[o + {BEAT_INTEGRATOR}u]);");
     line!("    load_objective();");
     line!("    load_feathers();");
     line!("}}");
@@ -297,7 +302,8 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
     }
     line!("}}");
 
-    // The timeline's wind plus the candidate's own (one of the two is -0.0, the identity of +).
+    // The timeline's wind (its gusts; -0.0, the identity of +, without gusts) plus the candidate's
+    // own steady wind.
     line!("fn wind_at(h: u32) -> vec3<f32> {{");
     line!(
         "    return vec3<f32>(timeline_word(h, TIMELINE_WIND), timeline_word(h, TIMELINE_WIND + 1u), timeline_word(h, TIMELINE_WIND + 2u)) + beat_wind;"
@@ -306,7 +312,7 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
 
     line!("fn control_targets(t: f32, h: u32) {{");
     line!("    current_targets(t);");
-    line!("    if (params.has_prev == 1u) {{");
+    line!("    if (beat_has_prev) {{");
     line!("        let w = blend_weight(t);");
     for r in 0..N_ROLES {
         line!("        blend_role({r}u, w.x, w.y, h);");
