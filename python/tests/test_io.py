@@ -1,11 +1,13 @@
-"""Readers into pandas: a sweep database written by the CLI, a wingbeats.json."""
+"""Readers into pandas: a sweep database written by the CLI, the shipped wingbeat database, a
+wingbeats.json (hand-made, and one from a real `wingfarm fly`)."""
 
+import hashlib
 import json
 
 import numpy as np
 
 import wingfarm
-from conftest import EAGLE_CRUISE, grid_sweep
+from conftest import EAGLE_CRUISE, REPO, grid_sweep
 
 
 def test_read_sweep_matches_the_cli_export(tmp_path, cli):
@@ -58,3 +60,47 @@ def test_read_wingbeats_flattens_entries(tmp_path):
     assert df["optimized.end_velocity.z"].tolist() == [-0.5, -0.5]
     assert df["wall_s"].tolist() == [2.0, 3.0]
     assert df.attrs["bird"] == "eagle" and "wingbeats" not in df.attrs
+
+
+def test_read_database_reads_the_shipped_eagle_database():
+    spec = REPO / "scenes" / "databases" / "eagle.toml"
+    entries = wingfarm.io.read_database(REPO / "scenes" / "databases" / "eagle.sqlite")
+    meta = entries.attrs
+    assert meta["format"] == "wingfarm-db 1"
+    assert len(entries) > 0 and len(entries) == int(meta["entries"])
+    assert list(entries.index) == list(range(len(entries)))
+    # The stored spec is the one hashed, and it is the shipped spec file: the database is its build.
+    assert meta["spec_sha256"] == hashlib.sha256(meta["spec"].encode()).hexdigest()
+    assert meta["spec_sha256"] == hashlib.sha256(spec.read_bytes()).hexdigest()
+    params = entries[[f"param.{n}" for n in wingfarm.PARAM_NAMES]].to_numpy()
+    assert ((params >= 0) & (params <= 1)).all()
+    assert set(entries["status"]) <= {"verified", "gap_exceeded", "diverged"}
+    ok = entries[entries["status"] != "diverged"]
+    assert np.isfinite(ok["energy"]).all() and len(ok) > 0
+    # gap = |E_opt − E_f64| / E_f64 (docs/database.md).
+    gap = (ok["energy_optimized"] - ok["energy"]).abs() / ok["energy"]
+    assert np.array_equal(gap.to_numpy(), ok["gap"].to_numpy())
+    store = wingfarm.io.read_store(REPO / "scenes" / "databases" / "eagle.sqlite")
+    assert set(store) == {"meta", "entries"} and len(store["entries"]) == len(entries)
+
+
+def test_read_wingbeats_reads_a_real_flight(tmp_path, cli):
+    # One wingbeat of the quick cruise with a tiny budget (3 s with the release binary).
+    quick = REPO / "scenes" / "flights" / "eagle_quick.toml"
+    out = tmp_path / "fly"
+    cli("fly", quick, "--max-wingbeats", "1", "--backend", "cpu", "--population", "4", "--budget", "8", "--out", out)
+    df = wingfarm.io.read_wingbeats(out / "wingbeats.json")
+    doc = json.loads((out / "wingbeats.json").read_text())
+    raw = doc["wingbeats"][0]
+    assert list(df.index) == [0]
+    beat = df.loc[0]
+    x = np.array([beat[f"params.{n}"] for n in wingfarm.PARAM_NAMES])
+    assert x.tolist() == [raw["params"][n] for n in wingfarm.PARAM_NAMES]
+    assert beat["verified.energy"] == raw["verified"]["energy"] and beat["wall_s"] > 0
+    assert beat["verified.end_position.z"] == raw["verified"]["end_position"][2]
+    assert df.attrs["bird"] == doc["bird"] == "eagle" and df.attrs["summary"] == doc["summary"]
+    assert "timing" not in df.attrs and "wingbeats" not in df.attrs
+    # The first wingbeat's verification is `verify` of its parameters, bit for bit.
+    v = wingfarm.verify(wingfarm.Flight.load(quick), x)
+    assert v.energy == beat["verified.energy"]
+    assert v.terms.tolist() == [beat[f"verified.terms.{n}"] for n in wingfarm.TERM_NAMES]
