@@ -3,6 +3,8 @@ wingbeats.json (hand-made, and one from a real `wingfarm fly`)."""
 
 import hashlib
 import json
+import subprocess
+import sys
 
 import numpy as np
 
@@ -104,3 +106,11 @@ def test_read_wingbeats_reads_a_real_flight(tmp_path, cli):
     v = wingfarm.verify(wingfarm.Flight.load(quick), x)
     assert v.energy == beat["verified.energy"]
     assert v.terms.tolist() == [beat[f"verified.terms.{n}"] for n in wingfarm.TERM_NAMES]
+
+
+def test_import_wingfarm_needs_no_pandas():
+    # `pip install .` installs numpy only: pandas must wait for the first wingfarm.io call.
+    code = "import sys, wingfarm; print('pandas' in sys.modules)"
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "False"
