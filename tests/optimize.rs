@@ -8,7 +8,7 @@ use wingfarm::optimize::population::{
 };
 use wingfarm::optimize::test_functions::{TestFunction, TestObjective};
 use wingfarm::optimize::{
-    AnnealSettings, BatchObjective, GenerationReport, Method, OptimizeError, OptimizeResult,
+    AnnealSettings, BatchObjective, Carry, GenerationReport, Method, OptimizeError, OptimizeResult,
     OptimizeSettings, PaperSettings, PopulationAnnealing, Proposal, StopReason, paper_annealing,
     population_annealing, population_annealing_carried, run,
 };
@@ -697,4 +697,31 @@ fn a_carried_run_starts_from_the_carried_proposal() {
     }
     // x₀ (the first run's best) is scored first: the carried run can only improve on it.
     assert!(second.best_value <= first.best_value);
+}
+
+/// A carry whose adaptation broke down (C with NaN, as a flight checkpoint once held) starts the
+/// next run afresh — exactly as no carry — instead of a run that stalls after one generation.
+#[test]
+fn a_non_finite_carry_starts_afresh() {
+    let obj = TestObjective {
+        function: TestFunction::Sphere,
+        dim: 4,
+    };
+    let settings = small(400);
+    let broken = Carry {
+        sigma: 539.0,
+        cov: vec![vec![f64::NAN; 4]; 4],
+        members: vec![vec![0.5; 4]; 3],
+    };
+    assert!(!broken.is_finite());
+    let run = |carry: Option<&Carry>| {
+        let mut scorer = obj.clone();
+        population_annealing_carried(&mut scorer, &[0.9; 4], &settings, carry, 5, None, &mut |_| {})
+            .unwrap()
+    };
+    let (fresh, _) = run(None);
+    let (from_broken, carry) = run(Some(&broken));
+    assert_eq!(from_broken, fresh);
+    assert!(from_broken.evaluations > 16, "ran past its first generation");
+    assert!(carry.is_some_and(|c| c.is_finite()));
 }

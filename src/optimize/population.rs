@@ -339,6 +339,16 @@ pub struct Carry {
     pub members: Vec<Vec<f64>>,
 }
 
+impl Carry {
+    /// Whether σ, C and the members are all finite: a run whose adaptation broke down (e.g. C
+    /// became NaN) has nothing to hand on, and a run started from it would stall at once.
+    pub fn is_finite(&self) -> bool {
+        self.sigma.is_finite()
+            && self.cov.iter().flatten().all(|x| x.is_finite())
+            && self.members.iter().flatten().all(|x| x.is_finite())
+    }
+}
+
 /// A population member: its point and value.
 #[derive(Clone, Debug)]
 struct Member {
@@ -483,7 +493,9 @@ impl PopulationAnnealing {
 
     /// A run from `x0` that starts, when `carry` is given, from its σ (at least
     /// `carry_min_spread`) and C, with its population re-centred at x₀ as the first generation
-    /// (x₀ itself first). IPOP restarts start afresh (σ₀, C = I).
+    /// (x₀ itself first). IPOP restarts start afresh (σ₀, C = I), and so does a carry that is not
+    /// finite ([`Carry::is_finite`], e.g. from a checkpoint written before [`Self::carry`]
+    /// refused to hand one on).
     pub fn with_carry(
         settings: &AnnealSettings,
         x0: &[f64],
@@ -496,7 +508,7 @@ impl PopulationAnnealing {
             let d = x0.len();
             let square = c.cov.len() == d && c.cov.iter().all(|r| r.len() == d);
             let members = c.members.iter().all(|m| m.len() == d);
-            if !(square && members && c.sigma > 0.0 && c.sigma.is_finite()) {
+            if !(square && members && c.sigma > 0.0) {
                 return Err(OptimizeError::Start(format!(
                     "the carried proposal does not fit dimension {d} (or σ = {} is not positive)",
                     c.sigma
@@ -504,7 +516,12 @@ impl PopulationAnnealing {
             }
         }
         Ok(PopulationAnnealing {
-            run: Run::new(x0, settings.population, settings, carry),
+            run: Run::new(
+                x0,
+                settings.population,
+                settings,
+                carry.filter(|c| c.is_finite()),
+            ),
             settings: settings.clone(),
             x0: x0.to_vec(),
             rng: StdRng::seed_from_u64(seed),
@@ -808,13 +825,14 @@ impl PopulationAnnealing {
     }
 
     /// The current run's σ, C and population, to start another run from
-    /// ([`with_carry`](Self::with_carry)); None before the first generation is told.
+    /// ([`with_carry`](Self::with_carry)); None before the first generation is told, and None
+    /// when the adaptation broke down (not [`Carry::is_finite`]).
     pub fn carry(&self) -> Option<Carry> {
         let run = &self.run;
         if run.members.is_empty() {
             return None;
         }
-        Some(Carry {
+        let carry = Carry {
             sigma: run.sigma,
             cov: run
                 .cov
@@ -829,7 +847,8 @@ impl PopulationAnnealing {
                 .filter(|(i, m)| !run.members[..*i].iter().any(|o| o.x == m.x))
                 .map(|(_, m)| m.x.clone())
                 .collect(),
-        })
+        };
+        carry.is_finite().then_some(carry)
     }
 
     /// The result so far (the stop reason Interrupted if the run has not stopped).
