@@ -91,9 +91,11 @@ def row(f):
         return f"| {f['label']} | not re-flown with the current optimizer | | | | | | |"
     done = "complete" if c["end"] == "complete" else f"**{c['end'].replace('_', ' ')}**"
     evaluations = f"{c['evaluations']:,}".replace(",", " ")
+    e = c["verified_energy_mean"]
+    e = f"{round(e):,}".replace(",", " ") if e >= 100 else f"{e:.1f}"
     return (f"| {f['label']} | {done} | {c['wingbeats']} | {c['flight_time_s']:.2f} s | "
             f"{c['off_path_mean_m']:.2f} / {c['off_path_max_m']:.2f} m | "
-            f"{c['verified_energy_mean']:.1f} | {evaluations} | "
+            f"{e} | {evaluations} | "
             f"{m_s(c['wall_s'])} (CPU {m_s(c['cpu_s'])}, load {c['load']:.1f}) |")
 
 
