@@ -106,8 +106,17 @@ def quick_sentence():
     return f"{c['wingbeats']} wingbeats, within {c['off_path_max_m']:.2f} m of the path"
 
 
+def start_sentence():
+    """The README's start values (`params FLIGHT --default`): E of the default wingbeat, then of
+    all 0.5, per bird, to 3 significant digits."""
+    e = {(os.path.basename(v["scene"]).split("_")[0], v["params"]): v["energy"] for v in claims["start_values"]}
+    d = ", ".join(f"{e[b, 'default']:.3g} ({b})" for b in ("eagle", "raven", "sparrow"))
+    h = ", ".join(f"{e[b, 'half']:.3g}" for b in ("eagle", "raven", "sparrow"))
+    return f"scores E ≈ {d}, against {h} for all 0.5"
+
+
 def rendered():
-    return [row(f) for f in flights] + [quick_sentence()]
+    return [row(f) for f in flights] + [quick_sentence(), start_sentence()]
 
 
 if table:
@@ -120,9 +129,9 @@ failures = []
 
 # The README agrees with the claims file (rows rendered from it, verbatim).
 if full and not record:
-    readme = open("README.md").read()
+    readme = " ".join(open("README.md").read().split())  # a sentence may wrap
     for line in rendered():
-        if line not in readme:
+        if " ".join(line.split()) not in readme:
             failures.append(f"README.md lacks '{line}' (docs/claims.json); print the rows with docs/check_claims.sh --table")
 
 
