@@ -280,7 +280,11 @@ fn gpu_mixed_points_score_as_alone() {
     let before = ev.times.batches;
     let mixed = ev.evaluate_mixed(&p.candidates()).unwrap();
     assert_eq!(mixed.len(), N);
-    assert_eq!(ev.times.batches - before, 1, "every kind in one device batch");
+    assert_eq!(
+        ev.times.batches - before,
+        1,
+        "every kind in one device batch"
+    );
     assert_kinds_scored(&p, &mixed);
     // Every point in two other batches: the batch reversed (another lane, workgroup and
     // neighbours) and the batch of its kind only (another batch size, step count and timeline

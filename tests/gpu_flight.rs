@@ -290,7 +290,10 @@ fn force_stages_match_the_f32_reference() {
         );
     }
     let still = wingfarm::aero::Wind::still();
-    batch.upload_flight(&words, vec![timeline_words(&still, None, 0.0, 0.0, f.dt, 1)]);
+    batch.upload_flight(
+        &words,
+        vec![timeline_words(&still, None, 0.0, 0.0, f.dt, 1)],
+    );
     batch.reset_flight(n, None);
     let probes = batch.probe(n, 0.0).unwrap();
     let eqs = batch.feather_equilibria(n).unwrap();

@@ -715,13 +715,24 @@ fn a_non_finite_carry_starts_afresh() {
     };
     assert!(!broken.is_finite());
     let run = |carry: Option<&Carry>| {
-        let mut scorer = obj.clone();
-        population_annealing_carried(&mut scorer, &[0.9; 4], &settings, carry, 5, None, &mut |_| {})
-            .unwrap()
+        let mut scorer = obj;
+        population_annealing_carried(
+            &mut scorer,
+            &[0.9; 4],
+            &settings,
+            carry,
+            5,
+            None,
+            &mut |_| {},
+        )
+        .unwrap()
     };
     let (fresh, _) = run(None);
     let (from_broken, carry) = run(Some(&broken));
     assert_eq!(from_broken, fresh);
-    assert!(from_broken.evaluations > 16, "ran past its first generation");
+    assert!(
+        from_broken.evaluations > 16,
+        "ran past its first generation"
+    );
     assert!(carry.is_some_and(|c| c.is_finite()));
 }

@@ -10,8 +10,8 @@ use super::context::{GpuContext, GpuError};
 use super::pipeline_cache::DiskPipelineCache;
 use super::shaders::batch_module_source_with;
 use crate::farm::layout::{
-    BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV, MAX_TIMELINES,
-    OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
+    BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
+    MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
     TIMELINE_WINDOW_WORDS, WORKGROUP_SIZE, WORKGROUP_SIZE_CPU, pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
@@ -273,7 +273,11 @@ impl GpuBatch {
             let entries = 2 * max_steps.max(CALIBRATION_STEPS as usize) + 1;
             let (ns, nf) = (pack.n_segments, pack.n_feathers());
             FlightBuffers {
-                timeline: storage(&device, "timeline windows", MAX_TIMELINES * TIMELINE_WINDOW_WORDS * f),
+                timeline: storage(
+                    &device,
+                    "timeline windows",
+                    MAX_TIMELINES * TIMELINE_WINDOW_WORDS * f,
+                ),
                 timeline_host: std::sync::Mutex::new(Vec::new()),
                 beats: storage(&device, "beats", capacity * BEAT_STRIDE * f),
                 feather_state: storage(&device, "feather state", capacity * 2 * (ns + nf) * f),
@@ -565,16 +569,8 @@ impl GpuBatch {
         integrator: Integrator,
         steps_per_dispatch: u32,
     ) -> Result<(), GpuError> {
-        self.run_until(
-            n,
-            steps,
-            dt,
-            t0,
-            integrator,
-            steps_per_dispatch,
-            &|_| steps,
-        )
-        .map(|_| ())
+        self.run_until(n, steps, dt, t0, integrator, steps_per_dispatch, &|_| steps)
+            .map(|_| ())
     }
 
     /// [`GpuBatch::run`] where candidate c must complete `expected(c)` steps (a flight batch's

@@ -258,7 +258,10 @@ impl GpuFlight {
             timelines.push(timeline_of(setup, config, longest)?);
         }
         // Dispatches sized for the costliest scheme of the chunk.
-        let integrator = if cands.iter().any(|c| c.setup.opts.integrator == Integrator::Rk4) {
+        let integrator = if cands
+            .iter()
+            .any(|c| c.setup.opts.integrator == Integrator::Rk4)
+        {
             Integrator::Rk4
         } else {
             Integrator::Euler
