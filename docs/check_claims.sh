@@ -16,7 +16,8 @@
 # - same adapter as the claim's: completion, wingbeats and evaluations exactly, the distances and
 #   E to a relative 1e-9 (`fly` is bit for bit on one scene, seed and backend; the bound only
 #   absorbs decimal printing);
-# - another adapter or the CPU backend: their last bits differ, and the optimizer turns a last bit
+# - another adapter, the CPU backend or another CPU (`host`: model and instruction-set flags):
+#   their last bits differ, and the optimizer turns a last bit
 #   into another sequence of candidates (another realization of the same flight), so completion
 #   exactly, wingbeats within ±1 and the distances and E within a factor 3 either way — the spread
 #   measured between the CPU backend and llvmpipe on eagle_quick (off the path max 0.05 vs 0.12 m,
@@ -221,6 +222,21 @@ def check(name, figure, claimed, measured, kind):
         failures.append(f"{name}: {figure} claimed {fmt(claimed)}, measured {fmt(measured)} (tolerance {t})")
 
 
+def host():
+    """This machine's CPU: its model name and a digest of its instruction-set flags (glibc's libm
+    and llvmpipe's code generation pick code paths by them, so another CPU may differ in the last
+    bits even under the same adapter name)."""
+    import hashlib
+    model, flags = "?", ""
+    for line in open("/proc/cpuinfo"):
+        k, _, v = line.partition(":")
+        if k.strip() == "model name" and model == "?":
+            model = v.strip()
+        if k.strip() == "flags" and not flags:
+            flags = " ".join(sorted(v.split()))
+    return f"{model}, flags {hashlib.sha256(flags.encode()).hexdigest()[:12]}"
+
+
 adapter_tier = "same_adapter"
 for f in selected:
     doc, load, cpu = fly_one(f)
@@ -230,15 +246,18 @@ for f in selected:
         f["claim"] = got | ({"load": round(load, 1), "cpu_s": round(cpu, 1)} if fly else
                             {k: f["claim"].get(k, math.nan) for k in ("load", "cpu_s")})
         f["backend"] = doc["backend"]
+        f["host"] = host()
         continue
     c = f["claim"]
     if "end" not in c:
         failures.append(f"{f['name']}: no claim recorded in {CLAIMS} (not re-flown)")
         continue
-    adapter_tier = "same_adapter" if doc["backend"] == f["backend"] else "other_adapter"
+    same = doc["backend"] == f["backend"] and f.get("host") == host()
+    adapter_tier = "same_adapter" if same else "other_adapter"
     if adapter_tier == "other_adapter":
-        print(f"note: {f['name']} was claimed on '{f['backend']}', flown on '{doc['backend']}': "
-              f"another realization, checked within tolerance.other_adapter", flush=True)
+        print(f"note: {f['name']} was claimed on '{f['backend']}' ({f.get('host', '?')}), flown on "
+              f"'{doc['backend']}' ({host()}): another realization, checked within "
+              f"tolerance.other_adapter", flush=True)
     check(f["name"], "end", c["end"], got["end"], "exact")
     check(f["name"], "wingbeats", c["wingbeats"], got["wingbeats"], "count")
     if adapter_tier == "same_adapter":
