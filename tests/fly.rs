@@ -271,6 +271,13 @@ fn bad_optimize_values_are_located_errors() {
             "unknown variant `annealing`",
         ),
         (
+            "screen",
+            "[optimize]\nscreen = \"rk3:0.001\"\n",
+            "screen",
+            "optimize.screen",
+            "'rk3': the integrator is euler, rk2 or rk4",
+        ),
+        (
             "failure",
             "[optimize.failure]\nmax_below_path = 0.0\n",
             "max_below_path",

@@ -77,7 +77,13 @@ struct Report {
     rows: Vec<Row>,
 }
 
-fn population(start: &WingbeatParams, n: usize, spread: f64, seed: u64) -> Vec<WingbeatParams> {
+/// `n` candidates: `start` with every value perturbed uniformly by ±`spread`, clamped to [0, 1].
+pub(super) fn population(
+    start: &WingbeatParams,
+    n: usize,
+    spread: f64,
+    seed: u64,
+) -> Vec<WingbeatParams> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     (0..n)
         .map(|_| {

@@ -18,6 +18,7 @@ mod muscles;
 mod optimize;
 mod params;
 mod progress;
+mod screen;
 mod simulate;
 mod state_file;
 mod sweep;
@@ -64,6 +65,8 @@ enum Command {
     Muscles(muscles::Args),
     /// Measure the batch evaluator's throughput (bird-steps/s, wingbeats/s, time split) on a flight scene.
     Bench(bench::Args),
+    /// Rank the first wingbeat's candidates with cheaper schemes (time step, integrator) against the scene's own: Spearman's ρ of E, top-k overlap, time ratio.
+    Screen(screen::Args),
     /// Find the steady state of a flyer: a steady glide or level flight (equilibrium), or the periodic orbit of a flapper, optionally varying named scene quantities to reach targets.
     Trim(trim::Args),
     /// Stability modes about the trim: Jacobian eigenvalues or Floquet multipliers, named (phugoid, short period, Dutch roll, spiral, roll subsidence) with period, damping ratio and time to half or double.
@@ -175,6 +178,7 @@ pub fn main() -> ExitCode {
         Command::Adapters(a) => adapters::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Muscles(a) => muscles::run(&a),
+        Command::Screen(a) => screen::run(&a),
         Command::Trim(a) => trim::run(&a),
         Command::Modes(a) => modes::run(&a),
         Command::Analyze(a) => analyze::run(&a),

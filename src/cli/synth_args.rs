@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use wingfarm::farm::{BackendChoice, BatchEvaluator};
 use wingfarm::optimize::Method;
+use wingfarm::reference::Scheme;
 use wingfarm::scene::Flight;
 use wingfarm::synth::SynthSettings;
 
@@ -29,6 +30,11 @@ pub struct SynthArgs {
     /// method) or `optimize.paper.iterations` (paper method).
     #[arg(long, value_name = "N")]
     pub budget: Option<usize>,
+    /// Score candidates with this cheaper scheme, `INTEGRATOR:DT` (e.g. rk4:0.002; overrides
+    /// `optimize.screen`); winners are verified at the scene's own. `wingfarm screen` measures
+    /// whether a scheme ranks candidates as the scene's does.
+    #[arg(long, value_name = "INTEGRATOR:DT")]
+    pub screen: Option<Scheme>,
     /// Where candidate wingbeats are scored: `auto` takes the GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendChoice,
@@ -60,6 +66,9 @@ impl SynthArgs {
         }
         if let Some(n) = self.population {
             s.population.population = n;
+        }
+        if let Some(scheme) = self.screen {
+            s.screen = Some(scheme);
         }
         if let Some(n) = self.budget {
             match s.method {

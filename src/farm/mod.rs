@@ -6,6 +6,7 @@ pub mod evaluator;
 pub mod gpu;
 pub mod layout;
 pub mod pack_flight;
+pub mod screen;
 
 pub use evaluator::{
     BackendChoice, BatchEvaluator, BeatSetup, Candidate, EvalError, MAX_FLYERS, Precision, Score,

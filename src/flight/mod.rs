@@ -31,7 +31,9 @@ use crate::objective::{
     merging_path,
 };
 use crate::reference::mechanism::real;
-use crate::reference::{Integrator, Kinematics, Mechanism, Real, Simulator, State, kinematics};
+use crate::reference::{
+    Integrator, Kinematics, Mechanism, Real, Scheme, Simulator, State, kinematics,
+};
 use crate::scene::{Flight, Flyer};
 use crate::wingbeat::{TargetsError, WingbeatParams};
 
@@ -72,6 +74,23 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
+    /// The integrator and time step.
+    pub fn scheme(&self) -> Scheme {
+        Scheme {
+            integrator: self.integrator,
+            dt: self.dt,
+        }
+    }
+
+    /// These options with `scheme`'s integrator and time step.
+    pub fn with_scheme(&self, scheme: Scheme) -> Self {
+        Self {
+            integrator: scheme.integrator,
+            dt: scheme.dt,
+            ..self.clone()
+        }
+    }
+
     /// The flight scene's time step, integrator and wind, aerodynamics on.
     pub fn of_flight(f: &Flight) -> Self {
         Self {

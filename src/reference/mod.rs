@@ -16,6 +16,7 @@ pub mod invariants;
 pub mod kinematics;
 pub mod mechanism;
 pub mod random;
+pub mod scheme;
 pub mod spatial;
 
 pub use dynamics::{
@@ -26,6 +27,7 @@ pub use integrate::{Integrator, Simulator, State};
 pub use kinematics::{Kinematics, kinematics};
 pub use mechanism::Mechanism;
 pub use random::random_state;
+pub use scheme::Scheme;
 
 use crate::model::Model;
 

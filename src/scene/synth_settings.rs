@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::optimize::{AnnealSettings, Method, OptimizeSettings, PaperSettings};
+use crate::reference::Scheme;
 
 /// `[optimize]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,6 +25,12 @@ pub struct SynthSettings {
     pub verify: VerifySettings,
     /// `[optimize.failure]`: when the bird cannot follow the path.
     pub failure: FailureSettings,
+    /// `screen = "INTEGRATOR:DT"`: the optimizer scores candidates with this cheaper scheme
+    /// instead of the scene's `dt` and `integrator`; winners are still verified at the scene's
+    /// (`verify`: RK4 at dt / substeps). Default: none (the scene's scheme). Measure a scheme's
+    /// ranking first (`wingfarm screen`; README, Benchmarks).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub screen: Option<Scheme>,
 }
 
 impl Default for SynthSettings {
@@ -35,6 +42,7 @@ impl Default for SynthSettings {
             paper: PaperSettings::default(),
             verify: VerifySettings::default(),
             failure: FailureSettings::default(),
+            screen: None,
         }
     }
 }

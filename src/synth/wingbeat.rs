@@ -139,7 +139,8 @@ pub struct Synth<'a> {
     pub evaluator: &'a mut BatchEvaluator,
     /// Raised (e.g. by Ctrl-C) to stop the current optimization.
     pub stop: Option<&'a AtomicBool>,
-    /// The optimization's run options (the scene's dt, integrator and wind).
+    /// The optimization's run options (the scene's dt, integrator and wind; `[optimize] screen`'s
+    /// scheme when set).
     pub opts: RunOptions,
     /// The verification's (RK4, dt / substeps).
     pub verify: RunOptions,
@@ -181,8 +182,13 @@ impl<'a> Synth<'a> {
         evaluator: &'a mut BatchEvaluator,
         stop: Option<&'a AtomicBool>,
     ) -> Self {
-        let opts = RunOptions::of_flight(flight);
-        let verify = verify_options(&opts, settings.verify.substeps);
+        let own = RunOptions::of_flight(flight);
+        // Winners are verified at the scene's own scheme, whatever scheme screened them.
+        let verify = verify_options(&own, settings.verify.substeps);
+        let opts = match settings.screen {
+            Some(scheme) => own.with_scheme(scheme),
+            None => own,
+        };
         Self {
             flight,
             settings,
