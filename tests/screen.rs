@@ -62,52 +62,33 @@ fn the_scenes_own_scheme_ranks_as_itself_and_a_time_step_changes_the_steps() {
 
 #[test]
 fn bad_arguments_fail_clearly() {
-    let o = wingfarm(&[
-        "screen",
-        "scenes/flights/sparrow_cruise.toml",
-        "--scheme",
-        "rk3:0.001",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("the integrator is euler, rk2 or rk4"),
-        "{}",
-        stderr(&o)
-    );
-    let o = wingfarm(&[
-        "screen",
-        "scenes/flights/sparrow_cruise.toml",
-        "--scheme",
-        "rk4:-0.001",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("must be positive"), "{}", stderr(&o));
-    let o = wingfarm(&[
-        "screen",
-        "scenes/flights/sparrow_cruise.toml",
-        "--candidates",
-        "8",
-        "--top",
-        "9",
-    ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("--top: between 1 and --candidates (8)"),
-        "{}",
-        stderr(&o)
-    );
-    let o = wingfarm(&[
-        "screen",
-        "scenes/flights/bald_ibis_level.toml",
-        "--backend",
-        "cpu",
-    ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("no [wingbeat] section"),
-        "{}",
-        stderr(&o)
-    );
+    let cruise = "scenes/flights/sparrow_cruise.toml";
+    for (args, code, message) in [
+        (
+            vec![cruise, "--scheme", "rk3:0.001"],
+            2,
+            "the integrator is euler, rk2 or rk4",
+        ),
+        (
+            vec![cruise, "--scheme", "rk4:-0.001"],
+            2,
+            "must be positive",
+        ),
+        (
+            vec![cruise, "--candidates", "8", "--top", "9"],
+            1,
+            "--top: between 1 and --candidates (8)",
+        ),
+        (
+            vec!["scenes/flights/bald_ibis_level.toml", "--backend", "cpu"],
+            1,
+            "no [wingbeat] section",
+        ),
+    ] {
+        let o = wingfarm(&[&["screen"], &args[..]].concat());
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
+    }
 }
 
 #[test]

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use anyhow::anyhow;
 use serde::Serialize;
 use wingfarm::farm::screen::{Agreement, SchemeRun, prepare_scheme, run_scheme};
-use wingfarm::farm::{BackendChoice, BatchEvaluator, BeatSetup};
+use wingfarm::farm::{BackendChoice, BeatSetup};
 use wingfarm::flight::{RunOptions, default_params};
 use wingfarm::reference::Scheme;
 
@@ -137,11 +137,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     } else {
         args.schemes.clone()
     };
-    let mut ev = BatchEvaluator::new(args.backend, args.adapter.as_deref())
-        .map_err(|e| CliError::Other(e.into()))?;
-    if let Some(n) = &ev.notice {
-        eprintln!("notice: {n}");
-    }
+    let mut ev = super::synth_args::evaluator_for(args.backend, args.adapter.as_deref())?;
     let setup = BeatSetup::first_of_flight(&flight, &opts);
     let start = flight
         .params

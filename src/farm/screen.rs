@@ -12,6 +12,7 @@
 
 use std::time::Instant;
 
+use crate::flight::RunOptions;
 use crate::reference::Scheme;
 use crate::wingbeat::WingbeatParams;
 
@@ -42,14 +43,16 @@ pub fn prepare_scheme(
 ) -> Result<(), EvalError> {
     if matches!(ev.backend, Backend::Gpu { .. }) {
         let opts = setup.opts.with_scheme(scheme);
-        let setup = BeatSetup {
-            opts: &opts,
-            ..*setup
-        };
+        let setup = with_opts(setup, &opts);
         ev.prepare(&setup, params.len())?;
         ev.evaluate(&setup, &params[..params.len().min(1)])?;
     }
     Ok(())
+}
+
+/// `setup` with other run options (the scheme's).
+fn with_opts<'a>(setup: &BeatSetup<'a>, opts: &'a RunOptions) -> BeatSetup<'a> {
+    BeatSetup { opts, ..*setup }
 }
 
 /// Scores `params` from `setup` with `scheme` in place of the setup's own.
@@ -60,10 +63,7 @@ pub fn run_scheme(
     params: &[WingbeatParams],
 ) -> Result<SchemeRun, EvalError> {
     let opts = setup.opts.with_scheme(scheme);
-    let setup = BeatSetup {
-        opts: &opts,
-        ..*setup
-    };
+    let setup = with_opts(setup, &opts);
     let clock = Instant::now();
     let scores = ev.evaluate(&setup, params)?;
     let seconds = clock.elapsed().as_secs_f64();

@@ -17,17 +17,6 @@ pub struct Scheme {
     pub dt: f64,
 }
 
-impl Scheme {
-    /// Derivative evaluations per step (Euler 1, RK2 2, RK4 4).
-    pub fn stages(&self) -> usize {
-        match self.integrator {
-            Integrator::Euler => 1,
-            Integrator::Rk2 => 2,
-            Integrator::Rk4 => 4,
-        }
-    }
-}
-
 impl fmt::Display for Scheme {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let name = match self.integrator {
@@ -86,10 +75,7 @@ mod tests {
     #[test]
     fn schemes_parse_and_print() {
         let s: Scheme = "rk4:0.002".parse().unwrap();
-        assert_eq!(
-            (s.integrator, s.dt, s.stages()),
-            (Integrator::Rk4, 0.002, 4)
-        );
+        assert_eq!((s.integrator, s.dt), (Integrator::Rk4, 0.002));
         assert_eq!(s.to_string(), "rk4:0.002");
         assert_eq!("Euler:5e-4".parse::<Scheme>().unwrap().dt, 0.0005);
         for bad in ["rk4", "rk3:0.001", "euler:x", "rk4:0", "rk4:-1", "rk4:inf"] {
