@@ -736,3 +736,41 @@ fn a_non_finite_carry_starts_afresh() {
     );
     assert!(carry.is_some_and(|c| c.is_finite()));
 }
+
+/// E = −Σ (x_i − ½)²: x₀ = ½ is the maximum, so x₀ (the zero step of the first generation) is
+/// the worst candidate and leads the active update's hot end. The shape update must stay finite
+/// and the run go on (it once made C NaN, σ grow by e per generation and the run stall after its
+/// first generation; two raven wingbeats ended that way).
+#[test]
+fn a_start_at_the_worst_point_keeps_the_proposal_finite() {
+    struct Dome;
+    impl BatchObjective for Dome {
+        fn dim(&self) -> usize {
+            27
+        }
+        fn evaluate(&mut self, xs: &[Vec<f64>]) -> Result<Vec<f64>, OptimizeError> {
+            Ok(xs
+                .iter()
+                .map(|x| -x.iter().map(|v| (v - 0.5) * (v - 0.5)).sum::<f64>())
+                .collect())
+        }
+    }
+    let settings = small(800);
+    let mut pa = PopulationAnnealing::new(&settings, &[0.5; 27], 1).unwrap();
+    let xs = pa.ask();
+    let es = Dome.evaluate(&xs).unwrap();
+    assert!(es[1..].iter().all(|&e| e < es[0]), "x₀ is the worst");
+    pa.tell(&es).unwrap();
+    let carry = pa
+        .carry()
+        .expect("a finite proposal after the first generation");
+    assert!(carry.sigma < 1.0, "σ = {}", carry.sigma);
+    let scale = pa.history()[0].step_scale;
+    assert!(scale.is_finite() && scale > 0.0, "step scale {scale}");
+    let (result, _) =
+        population_annealing_carried(&mut Dome, &[0.5; 27], &settings, None, 1, None, &mut |_| {})
+            .unwrap();
+    assert!(result.generations > 1, "stopped {:?}", result.stopped);
+    // The run climbs off the dome toward a corner, where E = −27/4.
+    assert!(result.best_value < es[1..].iter().copied().fold(f64::INFINITY, f64::min));
+}

@@ -1002,8 +1002,14 @@ fn hot_end(
         (ys.iter().zip(&w))
             .filter(|(_, w)| **w > 0.0)
             .fold(DMatrix::zeros(d, d), |acc, (y, w)| {
-                let norm2 = (inv_sqrt * y).norm_squared().max(f64::MIN_POSITIVE);
-                acc + y * y.transpose() * (*w * n / norm2)
+                // A zero step (x₀ itself, in a run's first generation) has no direction: y° = 0.
+                // (Flooring ‖C^{−½} y‖² at MIN_POSITIVE instead made w n/‖·‖² infinite and
+                // 0 · ∞ a NaN covariance whenever x₀ was among the worst of its generation.)
+                let norm2 = (inv_sqrt * y).norm_squared();
+                match norm2 > 0.0 {
+                    true => acc + y * y.transpose() * (*w * n / norm2),
+                    false => acc,
+                }
             });
     (alpha, sum)
 }
