@@ -356,6 +356,11 @@ fn bad_specs_are_located() {
         ("entries = 6", "entries = 0", "entries: entries must lie in"),
         ("wave = 3", "wave = 0", "wave: wave must be at least 1"),
         (
+            "budget = 8",
+            "budget = 8\nscreen = \"rk4:0\"",
+            "the time step must be positive",
+        ),
+        (
             "scene = \"cruise.toml\"",
             "scene = \"nowhere.toml\"",
             "scene: cannot read flight scene",
@@ -379,6 +384,63 @@ fn bad_specs_are_located() {
         assert!(
             !dir.join("x.sqlite").exists(),
             "nothing written for a bad spec"
+        );
+    }
+}
+
+/// One meta value of a database.
+fn meta(db: &Path, key: &str) -> String {
+    rusqlite::Connection::open_with_flags(db, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)
+        .and_then(|c| c.query_row("SELECT value FROM meta WHERE key = ?1", [key], |r| r.get(0)))
+        .unwrap()
+}
+
+/// `screen` in a spec: the entries are scored with the cheaper scheme (their start guess, the same
+/// parameters in the same situation, scores otherwise than unscreened), while the settling
+/// wingbeat and the recorded dt stay the scene's.
+#[test]
+fn a_screened_build_scores_with_the_cheaper_scheme() {
+    let dir = temp("screen");
+    let spec = write_spec(&dir);
+    let text = std::fs::read_to_string(&spec).unwrap();
+    let screened = dir.join("screened.toml");
+    std::fs::write(&screened, text.replace("entries = 6", "entries = 3") + "\n").unwrap();
+    let text = std::fs::read_to_string(&screened).unwrap();
+    std::fs::write(&spec, &text).unwrap();
+    std::fs::write(
+        &screened,
+        text.replace("budget = 8\n", "budget = 8\nscreen = \"rk4:0.002\"\n"),
+    )
+    .unwrap();
+    let build = |spec: &Path, out: &Path| {
+        run_ok(&["db", "build", s(spec), "--out", s(out), "--backend", "cpu"]);
+    };
+    let (plain_db, screened_db) = (dir.join("plain.sqlite"), dir.join("screened.sqlite"));
+    build(&spec, &plain_db);
+    build(&screened, &screened_db);
+    assert!(meta(&screened_db, "optimizer").contains("\"screen\":\"rk4:0.002\""));
+    assert!(!meta(&plain_db, "optimizer").contains("screen"));
+    assert_eq!(meta(&screened_db, "dt"), "0.001");
+    assert_eq!(meta(&screened_db, "settle"), meta(&plain_db, "settle"));
+    let start = |db: &Path| -> Vec<f64> {
+        let c =
+            rusqlite::Connection::open_with_flags(db, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)
+                .unwrap();
+        let mut st = c
+            .prepare("SELECT start_energy FROM entries ORDER BY idx")
+            .unwrap();
+        st.query_map([], |r| r.get(0))
+            .unwrap()
+            .collect::<Result<_, _>>()
+            .unwrap()
+    };
+    let (a, b) = (start(&plain_db), start(&screened_db));
+    assert_eq!(a.len(), 3);
+    for (x, y) in a.iter().zip(&b) {
+        assert!(x.is_finite() && y.is_finite());
+        assert!(
+            (x - y).abs() > 1e-9 * x.abs(),
+            "same start E {x} at 1 ms and 2 ms"
         );
     }
 }

@@ -75,7 +75,9 @@ pub struct Builder {
     pub flight: Flight,
     /// The scene's `[optimize]` with the spec's overrides and seed.
     pub settings: SynthSettings,
+    /// The entries' optimization: the scene's dt, integrator and wind, or the `screen` scheme.
     pub opts: RunOptions,
+    /// The verification's (RK4 at the scene's dt / substeps).
     pub verify: RunOptions,
     /// The settling wingbeat: every entry's previous one, and the first wave's start guess.
     pub settle: Settle,
@@ -132,21 +134,31 @@ impl Builder {
         if let Some(n) = spec.budget {
             settings.population.max_evaluations = n;
         }
+        if spec.screen.is_some() {
+            settings.screen = spec.screen;
+        }
         settings.validate().map_err(|(key, message)| {
             DbError::Input(format!(
                 "{}: optimize.{key}: {message}",
                 spec.file.display()
             ))
         })?;
-        let opts = RunOptions::of_flight(&flight);
-        let verify = verify_options(&opts, settings.verify.substeps);
+        let own = RunOptions::of_flight(&flight);
+        // Winners are verified at the scene's own scheme, whatever scheme screened them.
+        let verify = verify_options(&own, settings.verify.substeps);
+        let screened = |s: &SynthSettings| match s.screen {
+            Some(scheme) => own.clone().with_scheme(scheme),
+            None => own.clone(),
+        };
+        let opts = screened(&settings);
         let settle = match from {
             SettleFrom::Stored(s) => *s,
             SettleFrom::Optimize(ev) => {
                 let guess = flight
                     .params
                     .unwrap_or_else(|| default_params(&flight.flyer));
-                let first = BeatSetup::first_of_flight(&flight, &opts);
+                let settle_opts = screened(&scene_settings);
+                let first = BeatSetup::first_of_flight(&flight, &settle_opts);
                 let run = Optimization {
                     settings: &scene_settings,
                     verify: &verify,
@@ -285,7 +297,7 @@ impl Builder {
             ("scene", self.flight.file.display().to_string()),
             ("bird", self.flight.flyer.model.name.clone()),
             ("bird_sha256", sha256_hex(&bird)),
-            ("dt", self.opts.dt.to_string()),
+            ("dt", self.flight.dt.to_string()),
             ("seed", self.settings.seed.to_string()),
             ("wingfarm_version", env!("CARGO_PKG_VERSION").to_string()),
             ("physics_version", PHYSICS_VERSION.to_string()),

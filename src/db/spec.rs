@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::features::{Feature, N_FEATURES};
+use crate::reference::Scheme;
 use crate::scene::{LocatedToml, SceneError};
 
 /// A validated database spec.
@@ -32,6 +33,9 @@ pub struct DbSpec {
     /// Optimizer overrides of the scene's `[optimize.population]`.
     pub population: Option<usize>,
     pub budget: Option<usize>,
+    /// `screen = "INTEGRATOR:DT"`: the entries' optimizations score with this cheaper scheme
+    /// (overrides the scene's `[optimize] screen`); winners are verified at the scene's scheme.
+    pub screen: Option<Scheme>,
     /// The varied features with their [lo, hi]: offsets from the settled state's value for state
     /// features, absolute for demands; the others keep the settled state's value (state
     /// features) or 0 (demands).
@@ -53,6 +57,7 @@ struct SpecFile {
     lookahead: f64,
     population: Option<usize>,
     budget: Option<usize>,
+    screen: Option<Scheme>,
     #[serde(default)]
     feature: Vec<FeatureFile>,
 }
@@ -175,6 +180,7 @@ impl DbSpec {
             lookahead: f.lookahead,
             population: f.population,
             budget: f.budget,
+            screen: f.screen,
             ranges,
         })
     }
