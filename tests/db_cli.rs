@@ -353,6 +353,16 @@ fn bad_specs_are_located() {
             "range = [1.0, -1.0]",
             "feature[0].range: need finite lo < hi",
         ),
+        (
+            "range = [-1.0, 1.0]",
+            "range = [-1.0, 1.0]\nabout = \"sideways\"",
+            "feature[0].about: unknown about = \"sideways\"",
+        ),
+        (
+            "range = [-20.0, 20.0]",
+            "range = [-20.0, 20.0]\nabout = \"settled\"",
+            "feature[1].about: a demand's range is absolute",
+        ),
         ("entries = 6", "entries = 0", "entries: entries must lie in"),
         ("wave = 3", "wave = 0", "wave: wave must be at least 1"),
         (
@@ -386,6 +396,53 @@ fn bad_specs_are_located() {
             "nothing written for a bad spec"
         );
     }
+}
+
+/// `about = "zero"` makes a state feature's range absolute; without it the range is an offset
+/// from the settled state (the settling wingbeat ends at some speed, not at 0 m/s).
+#[test]
+fn about_zero_makes_a_state_range_absolute() {
+    let dir = temp("about");
+    let spec = write_spec(&dir);
+    let text = std::fs::read_to_string(&spec)
+        .unwrap()
+        .replace("entries = 6", "entries = 2")
+        + "\n[[feature]]\nkey = \"rate.roll\"\nrange = [-30.0, 30.0]\nabout = \"zero\"\n";
+    std::fs::write(&spec, text).unwrap();
+    let out = dir.join("about.sqlite");
+    run_ok(&[
+        "db",
+        "build",
+        s(&spec),
+        "--out",
+        s(&out),
+        "--backend",
+        "cpu",
+    ]);
+    let info = run_ok(&["db", "info", s(&out), "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let range = |name: &str| -> (f64, f64) {
+        let f = info["features"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == name)
+            .unwrap_or_else(|| panic!("no feature {name} in {info}"));
+        (
+            f["range"][0].as_f64().unwrap(),
+            f["range"][1].as_f64().unwrap(),
+        )
+    };
+    assert_eq!(range("rate.roll"), (-30.0, 30.0), "absolute, as written");
+    let (lo, hi) = range("speed");
+    assert!(
+        (hi - lo - 2.0).abs() < 1e-9,
+        "speed keeps its width: [{lo}, {hi}]"
+    );
+    assert!(
+        lo > 1.0,
+        "speed's range is about the settled speed: [{lo}, {hi}]"
+    );
 }
 
 /// One meta value of a database.

@@ -192,12 +192,13 @@ impl Builder {
         let com = crate::reference::Mechanism::<f64>::new(model).bodies[0].com;
         let trunk = TrunkState::from_root(&settled.0.q, &settled.0.v, &com);
         let settled_features = state_features(&settled.0, &trunk, &up);
-        // State features' ranges are offsets from the settled state; demands' are absolute.
+        // State features' ranges are offsets from the settled state unless the spec says
+        // `about = "zero"`; demands' are absolute.
         let ranges = spec
             .ranges
             .iter()
             .map(|&(f, lo, hi)| {
-                let at = if f.is_demand() {
+                let at = if f.is_demand() || spec.absolute.contains(&f) {
                     0.0
                 } else {
                     settled_features[f.index()]

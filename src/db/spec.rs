@@ -40,6 +40,10 @@ pub struct DbSpec {
     /// features, absolute for demands; the others keep the settled state's value (state
     /// features) or 0 (demands).
     pub ranges: Vec<(Feature, f64, f64)>,
+    /// The state features whose range is absolute (`about = "zero"` in the file) rather than
+    /// an offset from the settled state: e.g. a roll rate box symmetric about 0 where the
+    /// settled wingbeat ends rolling.
+    pub absolute: Vec<Feature>,
 }
 
 #[derive(Deserialize)]
@@ -77,6 +81,8 @@ fn default_lookahead() -> f64 {
 struct FeatureFile {
     key: String,
     range: [f64; 2],
+    /// What a state feature's range is measured from: "settled" (default) or "zero".
+    about: Option<String>,
 }
 
 /// Most entries of one database (Sobol' indices are u32; the sequence is used far below this).
@@ -128,6 +134,7 @@ impl DbSpec {
             ));
         }
         let mut ranges: Vec<(Feature, f64, f64)> = Vec::new();
+        let mut absolute = Vec::new();
         for (i, a) in f.feature.iter().enumerate() {
             let at = |k: &str| format!("feature[{i}].{k}");
             let key = Feature::parse(&a.key).ok_or_else(|| {
@@ -150,7 +157,24 @@ impl DbSpec {
                     format!("need finite lo < hi, got [{lo}, {hi}]"),
                 ));
             }
-            // State features are offsets from the settled state (see the field's docs).
+            match (a.about.as_deref(), key.is_demand()) {
+                (None, _) | (Some("zero"), true) => {}
+                (Some("zero"), false) => absolute.push(key),
+                (Some("settled"), false) => {}
+                (Some("settled"), true) => {
+                    return Err(doc.error(
+                        &at("about"),
+                        "a demand's range is absolute: about = \"settled\" applies to state features only",
+                    ));
+                }
+                (Some(other), _) => {
+                    return Err(doc.error(
+                        &at("about"),
+                        format!("unknown about = \"{other}\" (expected \"settled\" or \"zero\")"),
+                    ));
+                }
+            }
+            // State features are offsets from the settled state unless `about = "zero"`.
             let bad = match key {
                 Feature::Climb | Feature::Pitch | Feature::DemandClimb
                     if lo < -60.0 || hi > 60.0 =>
@@ -182,6 +206,7 @@ impl DbSpec {
             budget: f.budget,
             screen: f.screen,
             ranges,
+            absolute,
         })
     }
 
