@@ -6,7 +6,8 @@
 //!
 //! `cargo run --release --example kernel_spirv -- scenes/birds/eagle.toml [OUT_DIR]` prints the
 //! word counts and, with `OUT_DIR`, writes `kernel.wgsl` and one `.spv` per variant there (for
-//! `spirv-dis`, or for timing a driver on each).
+//! `spirv-dis`, or for timing a driver on each). Given a `.wgsl` file instead of a bird (e.g. an
+//! edited `kernel.wgsl`), it translates that.
 
 use naga::back::spv;
 use naga::proc::{BoundsCheckPolicies, BoundsCheckPolicy};
@@ -21,9 +22,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .ok_or("usage: kernel_spirv BIRD.toml [OUT_DIR]")?,
     );
     let out = args.next().map(PathBuf::from);
-    let flyer = wingfarm::scene::load_flyer(&bird)?;
-    let pack = pack_flyer(&flyer)?;
-    let source = batch_module_source(&flyer.model, Some(&pack))?;
+    let source = if bird.extension().is_some_and(|e| e == "wgsl") {
+        std::fs::read_to_string(&bird)?
+    } else {
+        let flyer = wingfarm::scene::load_flyer(&bird)?;
+        let pack = pack_flyer(&flyer)?;
+        batch_module_source(&flyer.model, Some(&pack))?
+    };
     let module = naga::front::wgsl::parse_str(&source)?;
     let info = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
