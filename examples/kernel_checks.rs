@@ -11,7 +11,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 use wingfarm::farm::gpu::GpuContext;
-use wingfarm::farm::gpu::shaders::batch_module_source;
+use wingfarm::farm::gpu::shaders::batch_module_source_with;
 use wingfarm::farm::pack_flight::pack_flyer;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -23,8 +23,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rounds: usize = args.next().map(|r| r.parse()).transpose()?.unwrap_or(2);
     let flyer = wingfarm::scene::load_flyer(&bird)?;
     let pack = pack_flyer(&flyer)?;
-    let source = batch_module_source(&flyer.model, Some(&pack))?;
     let ctx = GpuContext::new(None)?;
+    // The kernel `GpuBatch` builds on this adapter (its workgroup size included).
+    let source = batch_module_source_with(&flyer.model, Some(&pack), ctx.workgroup_size())?;
     println!("{} on {}", bird.display(), ctx.adapter.name);
     let checked = wgpu::ShaderRuntimeChecks::checked();
     let variants = [

@@ -2,7 +2,9 @@
 //! build): the generated WGSL translated by naga's SPIR-V backend with the options wgpu's Vulkan
 //! backend uses (private arrays, vectors and matrices: `Restrict`, i.e. a `UMin` clamp per
 //! dynamic index; storage buffers unchecked, as on adapters with robust buffer access 2; loops
-//! bounded), with the index checks off, and with the loop bounding off too.
+//! bounded), with the index checks off, and with the loop bounding off too. The kernel is the
+//! hardware adapters' (workgroups of `WORKGROUP_SIZE`); a software adapter's differs only in its
+//! `@workgroup_size` literal.
 //!
 //! `cargo run --release --example kernel_spirv -- scenes/birds/eagle.toml [OUT_DIR]` prints the
 //! word counts and, with `OUT_DIR`, writes `kernel.wgsl` and one `.spv` per variant there (for

@@ -12,7 +12,7 @@ use super::shaders::batch_module_source_with;
 use crate::farm::layout::{
     BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
     MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
-    TIMELINE_WINDOW_WORDS, WORKGROUP_SIZE, WORKGROUP_SIZE_CPU, pack_model,
+    TIMELINE_WINDOW_WORDS, pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
@@ -194,11 +194,7 @@ impl GpuBatch {
     ) -> Result<Self, GpuError> {
         let device = ctx.device.clone();
         let (header, bodies) = pack_model(model)?;
-        let workgroup_size = if ctx.adapter.is_software() {
-            WORKGROUP_SIZE_CPU
-        } else {
-            WORKGROUP_SIZE
-        };
+        let workgroup_size = ctx.workgroup_size();
         let mut times = BuildTimes::default();
         let clock = std::time::Instant::now();
         let source = batch_module_source_with(model, flight.map(|f| f.0), workgroup_size)?;

@@ -107,6 +107,16 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
+    /// Invocations per workgroup of the batch kernels on this adapter: fewer on a software
+    /// adapter (see [`WORKGROUP_SIZE_CPU`](crate::farm::layout::WORKGROUP_SIZE_CPU)).
+    pub fn workgroup_size(&self) -> u32 {
+        if self.adapter.is_software() {
+            crate::farm::layout::WORKGROUP_SIZE_CPU
+        } else {
+            crate::farm::layout::WORKGROUP_SIZE
+        }
+    }
+
     /// Opens the adapter chosen by `selector` — its index in `list_adapters(false)` or a
     /// case-insensitive part of its name — or, without one, the most capable adapter.
     pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {
