@@ -179,3 +179,36 @@ fn a_query_outside_the_box_is_clamped_and_flagged() {
     on_face[Feature::Speed.index()] = 14.0;
     assert_eq!(index.nearest(&q, 4), index.nearest(&on_face, 4));
 }
+
+#[test]
+fn entries_outside_the_box_widen_the_bounds_queries_are_clamped_to() {
+    // A grown database's entries may lie outside the spec's box (`db grow`): queries are clamped
+    // to the box widened to hold them, with the box's normalisation unchanged.
+    let mut es = entries(300, 9, &|_, _| 0.5);
+    let mut outside = es[0].1;
+    outside[Feature::Speed.index()] = 20.0; // the box is [8, 14]
+    es.push((7_000, outside, WingbeatParams::neutral()));
+    let norm = Normalizer::new(&ranges()).covering(es.iter().map(|e| &e.1));
+    assert_eq!(
+        norm.unit(&outside),
+        Normalizer::new(&ranges()).unit(&outside)
+    );
+    let (_, lo, hi) = norm.bounds().next().unwrap();
+    assert_eq!((lo, hi), (8.0, 20.0));
+    let index = Index::new(norm, es);
+    // At the outside entry: found at distance 0, not flagged.
+    let p = index.interpolate(&outside, 4, Interpolation::Idw);
+    assert_eq!(p.neighbours[0].entry, 7_000);
+    assert_eq!(p.neighbours[0].distance, 0.0);
+    assert!(p.extrapolated.is_empty());
+    // Beyond it: clamped onto the widened bounds and flagged.
+    let mut beyond = outside;
+    beyond[Feature::Speed.index()] = 26.0;
+    let p = index.interpolate(&beyond, 4, Interpolation::Idw);
+    assert_eq!(p.extrapolated, vec!["speed"]);
+    assert_eq!(index.nearest(&beyond, 4), index.nearest(&outside, 4));
+    assert!(
+        (index.distance(&beyond) - 1.0).abs() < 1e-12,
+        "6 m/s of a 6 m/s box beyond it"
+    );
+}

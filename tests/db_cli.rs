@@ -501,3 +501,207 @@ fn a_screened_build_scores_with_the_cheaper_scheme() {
         );
     }
 }
+
+/// `db grow`: the new entries are the situations the controller's flight started its wingbeats
+/// in (the features `fly --controller` records), indexed from `grow::FIRST`, in a copy (the
+/// source unchanged); a second round with nothing farther than the spacing adds nothing; bad
+/// input refused before anything is written.
+#[test]
+fn a_database_grows_along_a_controller_flight() {
+    let dir = temp("grow");
+    let spec = write_spec(&dir);
+    let db = dir.join("db.sqlite");
+    run_ok(&["db", "build", s(&spec), "--out", s(&db), "--backend", "cpu"]);
+    let before = digest(&db);
+    let quick = repo().join("scenes/flights/eagle_quick.toml");
+    let fly = dir.join("fly");
+    run_ok(&[
+        "fly",
+        s(&quick),
+        "--controller",
+        s(&db),
+        "--max-wingbeats",
+        "3",
+        "--out",
+        s(&fly),
+    ]);
+    let log: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(fly.join("wingbeats.json")).unwrap()).unwrap();
+    let visited: Vec<[f64; 2]> = log["wingbeats"].as_array().unwrap()[1..]
+        .iter()
+        .map(|b| {
+            let f = &b["controller"]["features"];
+            [
+                f["speed"].as_f64().unwrap(),
+                f["demand.turn"].as_f64().unwrap(),
+            ]
+        })
+        .collect();
+    assert_eq!(visited.len(), 2);
+    let visited_t: Vec<f64> = log["wingbeats"].as_array().unwrap()[1..]
+        .iter()
+        .map(|b| b["t_start"].as_f64().unwrap())
+        .collect();
+
+    let grown = dir.join("grown.sqlite");
+    let grow = |out: &Path, extra: &[&str]| {
+        let mut a = vec![
+            "db",
+            "grow",
+            s(&db),
+            "--flight",
+            s(&quick),
+            "--max-wingbeats",
+            "3",
+            "--spacing",
+            "0",
+            "--backend",
+            "cpu",
+            "--out",
+            s(out),
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let args = grow(&grown, &["--rounds", "1"]);
+    let out = run_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("2 entries added"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(digest(&db), before, "the source database is unchanged");
+    let rows = entries(&grown);
+    assert_eq!(rows.len(), 8);
+    assert_eq!(rows[..6], entries(&db)[..]);
+    let c =
+        rusqlite::Connection::open_with_flags(&grown, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)
+            .unwrap();
+    let new: Vec<(i64, f64, f64, String)> = c
+        .prepare(
+            "SELECT idx, \"feature.speed\", \"feature.demand.turn\", status FROM entries \
+             WHERE idx >= 2147483648 ORDER BY idx",
+        )
+        .unwrap()
+        .query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert_eq!(new.len(), 2);
+    for (k, (idx, speed, turn, status)) in new.iter().enumerate() {
+        assert_eq!(*idx, (1i64 << 31) + k as i64);
+        assert_eq!(
+            [*speed, *turn],
+            visited[k],
+            "entry {idx}: the visited situation"
+        );
+        assert_ne!(status, "diverged");
+    }
+    // Each grown entry's situation is the visited start itself, stored with it.
+    let starts: Vec<(i64, String)> = c
+        .prepare("SELECT idx, start FROM starts ORDER BY idx")
+        .unwrap()
+        .query_map([], |r| Ok((r.get(0)?, r.get(1)?)))
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert_eq!(starts.len(), 2);
+    for (k, (idx, json)) in starts.iter().enumerate() {
+        assert_eq!(*idx, new[k].0);
+        let start: serde_json::Value = serde_json::from_str(json).unwrap();
+        assert_eq!(start["t_start"].as_f64().unwrap(), visited_t[k]);
+        assert!(
+            start["prev"].is_object() || start["prev"].is_array(),
+            "{start}"
+        );
+    }
+    let rounds: serde_json::Value = serde_json::from_str(&meta(&grown, "grown")).unwrap();
+    assert_eq!(rounds[0]["written"], 2);
+    assert_eq!(rounds[0]["flights"][0]["taken"], 2);
+    assert_eq!(rounds[0]["flights"][0]["wingbeats"], 3);
+
+    // In place, with a spacing nothing is farther than: no new entries, done after one round.
+    let out = run_ok(&[
+        "db",
+        "grow",
+        s(&grown),
+        "--flight",
+        s(&quick),
+        "--max-wingbeats",
+        "3",
+        "--spacing",
+        "100",
+        "--rounds",
+        "3",
+        "--backend",
+        "cpu",
+    ]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("0 entries added"));
+    assert_eq!(entries(&grown).len(), 8);
+    // Leave-out re-creates the grown entries' situations from their stored starts.
+    let h = run_ok(&["db", "holdout", s(&grown), "--every", "2", "--json"]);
+    let h: serde_json::Value = serde_json::from_slice(&h.stdout).unwrap();
+    assert_eq!(
+        h["held_out"].as_u64().unwrap() + h["tree"].as_u64().unwrap(),
+        8
+    );
+    // The grown database flies; --db-entries keeps the built entries only.
+    let info = run_ok(&["db", "info", s(&grown), "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["entries"], 8);
+    assert_eq!(info["grown"], 2);
+    let fly2 = dir.join("fly2");
+    run_ok(&[
+        "fly",
+        s(&quick),
+        "--controller",
+        s(&grown),
+        "--max-wingbeats",
+        "2",
+        "--db-entries",
+        "6",
+        "--out",
+        s(&fly2),
+    ]);
+
+    // Bad input: an existing --out, another bird's flight, k = 0; nothing written.
+    let grown_now = digest(&grown);
+    refused(
+        &grow(&grown, &[])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+        "already exists",
+    );
+    let raven = repo().join("scenes/flights/raven_quick.toml");
+    let other = dir.join("other.sqlite");
+    refused(
+        &[
+            "db",
+            "grow",
+            s(&db),
+            "--flight",
+            s(&raven),
+            "--out",
+            s(&other),
+        ],
+        "use a database of this bird",
+    );
+    refused(
+        &[
+            "db",
+            "grow",
+            s(&db),
+            "--flight",
+            s(&quick),
+            "--k",
+            "0",
+            "--out",
+            s(&other),
+        ],
+        "--k 0",
+    );
+    assert!(!other.exists());
+    assert_eq!(digest(&grown), grown_now);
+    assert_eq!(digest(&db), before);
+}

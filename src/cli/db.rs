@@ -43,6 +43,8 @@ pub enum Action {
         #[arg(long)]
         json: bool,
     },
+    /// Grow a database along flights: fly each with its controller, optimize new entries in the situations its wingbeats start in (those farther than --spacing from every entry), and repeat for --rounds.
+    Grow(GrowArgs),
     /// The interpolated wingbeat of one situation (STATE.toml: feature = value) and the neighbours used.
     Query {
         db: PathBuf,
@@ -114,6 +116,43 @@ pub struct BuildArgs {
     pub resume: bool,
 }
 
+#[derive(clap::Args, Debug)]
+pub struct GrowArgs {
+    /// The database to grow (in place, unless --out).
+    pub db: PathBuf,
+    /// A training flight scene of the database's bird (repeatable).
+    #[arg(long = "flight", value_name = "FLIGHT.toml", required = true)]
+    pub flights: Vec<PathBuf>,
+    /// Grow a copy of DB written here (refused if it exists) and leave DB as it is.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Rounds of flying and optimizing.
+    #[arg(long, default_value_t = 5)]
+    pub rounds: usize,
+    /// New situations per flight and round, at most (the first ones along the flight).
+    #[arg(long, default_value_t = 8)]
+    pub per_flight: usize,
+    /// The smallest distance (normalised features) of a new situation to any entry.
+    #[arg(long, default_value_t = 0.1)]
+    pub spacing: f64,
+    /// Wingbeats per training flight, at most.
+    #[arg(long)]
+    pub max_wingbeats: Option<usize>,
+    /// Evaluations per new entry (default: the database's spec's budget).
+    #[arg(long, value_name = "EVALS")]
+    pub budget: Option<usize>,
+    /// The controller's neighbours per query.
+    #[arg(long, default_value_t = 4)]
+    pub k: usize,
+    #[arg(long, value_enum, default_value = "idw")]
+    pub interpolation: Interpolation,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendChoice,
+    /// GPU adapter (index or part of the name, see `wingfarm adapters`).
+    #[arg(long)]
+    pub adapter: Option<String>,
+}
+
 pub fn db_error(e: DbError) -> CliError {
     match e {
         DbError::Input(m) => CliError::Input(m),
@@ -131,6 +170,7 @@ pub fn run(action: &Action) -> Result<(), CliError> {
     match action {
         Action::Build(a) => build(a),
         Action::Info { db, json } => info(db, *json),
+        Action::Grow(a) => grow(a),
         Action::Query {
             db,
             state,
@@ -308,6 +348,118 @@ fn build(args: &BuildArgs) -> Result<(), CliError> {
     ))
 }
 
+fn grow(args: &GrowArgs) -> Result<(), CliError> {
+    if args.k == 0 {
+        return Err(CliError::Input(
+            "--k 0: the controller needs at least one neighbour".into(),
+        ));
+    }
+    if args.per_flight == 0 || args.rounds == 0 || args.budget == Some(0) {
+        return Err(CliError::Input(
+            "--rounds, --per-flight and --budget must be at least 1".into(),
+        ));
+    }
+    if !(args.spacing.is_finite() && args.spacing >= 0.0) {
+        return Err(CliError::Input(format!(
+            "--spacing {}: a distance ≥ 0",
+            args.spacing
+        )));
+    }
+    // Everything is checked before anything is written.
+    let db = Database::open(&args.db).map_err(db_error)?;
+    let flights = args
+        .flights
+        .iter()
+        .map(|f| {
+            let flight =
+                wingfarm::scene::load_flight(f).map_err(|e| CliError::Input(e.to_string()))?;
+            db.check_bird(&flight).map_err(db_error)?;
+            Ok(flight)
+        })
+        .collect::<Result<Vec<_>, CliError>>()?;
+    wingfarm::db::Builder::of_database(&db).map_err(db_error)?;
+    drop(db);
+    let path = match &args.out {
+        Some(out) => {
+            let src = Store::open(&args.db, FORMAT, false).map_err(|e| db_error(e.into()))?;
+            src.copy_to(out).map_err(|e| db_error(e.into()))?;
+            out.clone()
+        }
+        None => args.db.clone(),
+    };
+    let mut ev = super::synth_args::evaluator_for(args.backend, args.adapter.as_deref())?;
+    let options = wingfarm::db::grow::GrowOptions {
+        per_flight: args.per_flight,
+        spacing: args.spacing,
+        k: args.k,
+        interpolation: args.interpolation,
+        max_wingbeats: args.max_wingbeats,
+        budget: args.budget,
+    };
+    eprintln!(
+        "growing {} along {} flights, {} rounds (at most {} new entries per flight and round, spacing {}), on {}",
+        path.display(),
+        flights.len(),
+        args.rounds,
+        args.per_flight,
+        args.spacing,
+        ev.describe()
+    );
+    let stop =
+        interrupt_flag_for("the current generation (unfinished entries of the round are lost)");
+    let terminal = std::io::stderr().is_terminal();
+    let mut total = 0;
+    for round in 1..=args.rounds {
+        let mut progress = |done: usize, of: usize| {
+            if terminal {
+                eprint!("\rround {round}: {done}/{of} new entries   ");
+            }
+        };
+        let r =
+            wingfarm::db::grow::grow_round(&path, &flights, &mut ev, &options, stop, &mut progress)
+                .map_err(db_error)?;
+        if terminal {
+            eprint!("\r");
+        }
+        let flown: Vec<String> = r
+            .flights
+            .iter()
+            .map(|f| {
+                let name = Path::new(&f.scene)
+                    .file_stem()
+                    .map_or(f.scene.clone(), |s| s.to_string_lossy().into_owned());
+                format!("{name} {} wingbeats, {} (+{})", f.wingbeats, f.end, f.taken)
+            })
+            .collect();
+        eprintln!(
+            "round {round}: {} entries before; {}; {} new ({} diverged) in {:.0} s, farm {:.0} s",
+            r.entries_before,
+            flown.join("; "),
+            r.written,
+            r.diverged,
+            r.wall_s,
+            r.farm_s
+        );
+        total += r.written;
+        if r.stopped {
+            return Err(CliError::Interrupted(format!(
+                "interrupted in round {round}: {total} entries added to {} (the finished ones); \
+                 grow it further with: wingfarm db grow {} --flight …",
+                path.display(),
+                path.display()
+            )));
+        }
+        if r.written == 0 {
+            eprintln!(
+                "no new situations farther than {} from the entries: done",
+                args.spacing
+            );
+            break;
+        }
+    }
+    emit(&format!("{total} entries added to {}\n", path.display()))
+}
+
 /// Median of the finite values (NaN if none).
 fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
@@ -327,6 +479,13 @@ fn info(path: &Path, json: bool) -> Result<(), CliError> {
     let db = Database::open(path).map_err(db_error)?;
     let count = |s: &str| db.rows.iter().filter(|r| r.status == s).count();
     let evaluations: usize = db.rows.iter().map(|r| r.evaluations).sum();
+    let grown = db
+        .rows
+        .iter()
+        .filter(|r| r.idx >= wingfarm::db::grow::FIRST)
+        .count();
+    let rounds =
+        serde_json::from_str::<Vec<serde_json::Value>>(db.meta("grown")).map_or(0, |r| r.len());
     let features: Vec<serde_json::Value> = db
         .index
         .normalizer()
@@ -344,6 +503,8 @@ fn info(path: &Path, json: bool) -> Result<(), CliError> {
         "bird": db.meta("bird"),
         "scene": db.meta("scene"),
         "entries": db.rows.len(),
+        "grown": grown,
+        "grow_rounds": rounds,
         "entries_planned": db.meta("entries").parse::<usize>().ok(),
         "verified": count("verified"),
         "gap_exceeded": count("gap_exceeded"),
@@ -385,8 +546,22 @@ fn info(path: &Path, json: bool) -> Result<(), CliError> {
         db.meta("physics_version"),
         db.meta("wingfarm_version")
     );
-    for (f, lo, hi) in db.index.normalizer().ranges() {
-        s += &format!("  {:<14} [{lo}, {hi}] {}\n", f.name(), f.unit());
+    for ((f, lo, hi), (_, blo, bhi)) in db
+        .index
+        .normalizer()
+        .ranges()
+        .iter()
+        .zip(db.index.normalizer().bounds())
+    {
+        let wider = if (blo, bhi) != (*lo, *hi) {
+            format!(" (entries span [{blo:.4}, {bhi:.4}])")
+        } else {
+            String::new()
+        };
+        s += &format!("  {:<14} [{lo}, {hi}] {}{wider}\n", f.name(), f.unit());
+    }
+    if grown > 0 {
+        s += &format!("grown: {grown} entries in {rounds} rounds (`db grow`)\n");
     }
     s += "features (fixed):\n";
     for f in Feature::ALL {

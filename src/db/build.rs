@@ -28,7 +28,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 
 use nalgebra::Vector3;
-use rusqlite::types::Value;
 
 use super::DbError;
 use super::features::{
@@ -45,7 +44,9 @@ use crate::reference::State;
 use crate::scene::{Flight, SynthSettings, load_flight};
 use crate::store::{Store, sha256_hex};
 use crate::synth::verify::verify_options;
-use crate::synth::{BeatResult, Optimization, SavedState, Scorer, SynthError, optimize_wingbeat};
+use crate::synth::{
+    BeatResult, BeatStart, Optimization, SavedState, Scorer, SynthError, optimize_wingbeat,
+};
 use crate::wingbeat::WingbeatParams;
 
 /// Wingbeats of travel of an entry's local path (the wingbeat, its merging path and margin).
@@ -99,7 +100,12 @@ pub struct Situation {
     pub features: Features,
     pub state: State<f64>,
     pub feathers: Option<FeatherState<f64>>,
+    /// The previous wingbeat (blended into this one's start) and this one's t_i, s.
+    pub prev: WingbeatParams,
+    pub t_start: f64,
     pub path: Path,
+    /// The visited start it was made from ([`Builder::situation_at`]), stored with the entry.
+    pub visited: Option<Box<BeatStart>>,
 }
 
 impl Builder {
@@ -229,6 +235,21 @@ impl Builder {
         })
     }
 
+    /// The builder of an existing database (its stored spec, seed and settling wingbeat); the
+    /// spec's scene must be where the database was built.
+    pub fn of_database(db: &super::Database) -> Result<Self, DbError> {
+        let spec_file = std::path::PathBuf::from(db.meta("spec_file"));
+        let spec = DbSpec::parse(db.meta("spec"), &spec_file)
+            .map_err(|e| DbError::Input(e.to_string()))?;
+        let seed: u64 = db.meta("seed").parse().map_err(|_| {
+            DbError::Input(format!("{}: meta `seed` is malformed", db.path.display()))
+        })?;
+        let settle = serde_json::from_str(db.meta("settle")).map_err(|_| {
+            DbError::Input(format!("{}: meta `settle` is malformed", db.path.display()))
+        })?;
+        Self::new(spec, Some(seed), SettleFrom::Stored(Box::new(settle)))
+    }
+
     /// The features of entry `i`: the spec's ranges at point i of the scrambled Sobol' sequence,
     /// the others the settled state's (state features) or 0 (demands).
     pub fn features(&self, i: usize) -> Features {
@@ -244,21 +265,54 @@ impl Builder {
         f
     }
 
-    /// The start state and local path of a situation with features `f`.
+    /// The start state and local path of a situation with features `f`: the settled state with
+    /// the trunk's features set, after the settling wingbeat.
     pub fn situation(&self, f: &Features) -> Result<Situation, DbError> {
         let mut state = self.settled.0.clone();
         set_state(&mut state, f, &self.up, &self.com);
-        let trunk = TrunkState::from_root(&state.q, &state.v, &self.com);
-        let travel = f[Feature::Speed.index()] * self.period;
-        let path = local_path(&trunk, f, &self.up, travel, PATH_WINGBEATS).map_err(|e| {
-            DbError::Input(format!("{}: local path: {e}", self.spec.file.display()))
-        })?;
+        let path = self.local_path(&state, f)?;
         Ok(Situation {
             features: *f,
             state,
             feathers: self.settled.1.clone(),
+            prev: self.settle.params,
+            t_start: self.settle.t_start,
             path,
+            visited: None,
         })
+    }
+
+    /// The situation of a visited `start` (a wingbeat start of a controller flight, with
+    /// features `f`): its whole state — wings, feathers, previous wingbeat, t_i — against the
+    /// local path of its demands.
+    pub fn situation_at(&self, f: &Features, start: &BeatStart) -> Result<Situation, DbError> {
+        let state = start.state.state();
+        let path = self.local_path(&state, f)?;
+        Ok(Situation {
+            features: *f,
+            feathers: start.state.feather_state(),
+            prev: start.prev.unwrap_or(self.settle.params),
+            t_start: start.t_start,
+            path,
+            state,
+            visited: Some(Box::new(start.clone())),
+        })
+    }
+
+    /// The situation of a stored entry: at its start if it has one, else from its features.
+    pub fn situation_of(&self, row: &EntryRow) -> Result<Situation, DbError> {
+        match &row.start {
+            Some(start) => self.situation_at(&row.features, start),
+            None => self.situation(&row.features),
+        }
+    }
+
+    /// The local path of demands `f` from the trunk of `state`.
+    fn local_path(&self, state: &State<f64>, f: &Features) -> Result<Path, DbError> {
+        let trunk = TrunkState::from_root(&state.q, &state.v, &self.com);
+        let travel = f[Feature::Speed.index()] * self.period;
+        local_path(&trunk, f, &self.up, travel, PATH_WINGBEATS)
+            .map_err(|e| DbError::Input(format!("{}: local path: {e}", self.spec.file.display())))
     }
 
     /// The farm's setup of a situation.
@@ -268,10 +322,24 @@ impl Builder {
             opts: &self.opts,
             start: &s.state,
             start_feathers: s.feathers.as_ref(),
-            prev: Some(&self.settle.params),
-            t_start: self.settle.t_start,
+            prev: Some(&s.prev),
+            t_start: s.t_start,
             path: &s.path,
             weights: &self.flight.flyer.weights,
+        }
+    }
+
+    /// Where the optimization of an entry with features `f` starts, and the entries it is
+    /// interpolated from (space-separated): the IDW interpolation of the `warm_start` nearest
+    /// entries of `index`, or the settling wingbeat without an index or with `warm_start = 0`.
+    pub fn start_guess(&self, index: Option<&Index>, f: &Features) -> (WingbeatParams, String) {
+        match index {
+            Some(ix) if self.spec.warm_start > 0 => {
+                let p = ix.interpolate(f, self.spec.warm_start, Interpolation::Idw);
+                let from = p.neighbours.iter().map(|n| n.entry.to_string());
+                (p.params, from.collect::<Vec<_>>().join(" "))
+            }
+            _ => (self.settle.params, String::new()),
         }
     }
 
@@ -400,7 +468,6 @@ pub fn build(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<BuildSummary, DbError> {
-    let columns = table::column_names();
     let mut finished: Vec<EntryRow> = table::read_rows(store)?;
     let done: std::collections::HashSet<usize> = finished.iter().map(|r| r.idx).collect();
     let mut summary = BuildSummary {
@@ -438,15 +505,7 @@ pub fn build(
             .collect::<Result<_, _>>()?;
         let guesses: Vec<(WingbeatParams, String)> = situations
             .iter()
-            .map(|s| match &index {
-                Some(ix) => {
-                    let p =
-                        ix.interpolate(&s.features, builder.spec.warm_start, Interpolation::Idw);
-                    let from = p.neighbours.iter().map(|n| n.entry.to_string());
-                    (p.params, from.collect::<Vec<_>>().join(" "))
-                }
-                None => (builder.settle.params, String::new()),
-            })
+            .map(|s| builder.start_guess(index.as_ref(), &s.features))
             .collect();
         let mut done_now = summary.before + summary.written;
         let rows = run_wave(
@@ -458,11 +517,7 @@ pub fn build(
             stop,
             &mut summary,
             &mut |rows: &[EntryRow], batch: usize| {
-                if !rows.is_empty() {
-                    let values: Vec<(i64, Vec<Value>)> =
-                        rows.iter().map(EntryRow::values).collect();
-                    store.insert(table::TABLE, &columns, &values)?;
-                }
+                table::insert(store, rows)?;
                 done_now += rows.len();
                 progress(&Progress {
                     done: done_now,
@@ -481,13 +536,13 @@ pub fn build(
 }
 
 /// Stores the entries finished since the previous mixed batch (and sees that batch's size).
-type Commit<'c> = dyn FnMut(&[EntryRow], usize) -> Result<(), DbError> + 'c;
+pub(super) type Commit<'c> = dyn FnMut(&[EntryRow], usize) -> Result<(), DbError> + 'c;
 
 /// Optimizes the entries `todo` (with their situations and start guesses) together; after each
 /// mixed batch, `commit` gets the entries finished since the previous one (and the batch size).
 /// Returns every finished entry of the wave.
 #[allow(clippy::too_many_arguments)]
-fn run_wave(
+pub(super) fn run_wave(
     builder: &Builder,
     ev: &mut BatchEvaluator,
     todo: &[usize],
@@ -572,13 +627,14 @@ fn run_wave(
                         match result {
                             Ok(BeatResult::Interrupted) => summary.stopped = true,
                             Ok(r) => {
-                                let row = EntryRow::of(
+                                let mut row = EntryRow::of(
                                     todo[entry],
                                     &situations[entry].features,
                                     &guesses[entry].1,
                                     &r,
                                     wall_s,
                                 );
+                                row.start = situations[entry].visited.clone();
                                 if row.params.is_none() {
                                     summary.diverged += 1;
                                 }

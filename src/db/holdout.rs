@@ -5,9 +5,8 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::build::{Builder, SettleFrom};
+use super::build::Builder;
 use super::index::{Index, Interpolation, Normalizer};
-use super::spec::DbSpec;
 use super::{Database, DbError};
 use crate::synth::verify::resimulate;
 
@@ -62,17 +61,7 @@ pub fn holdout(
     k: usize,
     interpolation: Interpolation,
 ) -> Result<HoldoutReport, DbError> {
-    let spec_file = std::path::PathBuf::from(db.meta("spec_file"));
-    let spec =
-        DbSpec::parse(db.meta("spec"), &spec_file).map_err(|e| DbError::Input(e.to_string()))?;
-    let seed: u64 = db
-        .meta("seed")
-        .parse()
-        .map_err(|_| DbError::Input(format!("{}: meta `seed` is malformed", db.path.display())))?;
-    let settle = serde_json::from_str(db.meta("settle")).map_err(|_| {
-        DbError::Input(format!("{}: meta `settle` is malformed", db.path.display()))
-    })?;
-    let builder = Builder::new(spec, Some(seed), SettleFrom::Stored(Box::new(settle)))?;
+    let builder = Builder::of_database(db)?;
     let every = every.max(2);
     let with_wingbeat = db.rows.iter().filter(|r| r.params.is_some());
     let (out, keep): (Vec<_>, Vec<_>) = with_wingbeat.partition(|r| r.idx % every == 0);
@@ -83,7 +72,7 @@ pub fn holdout(
         )));
     }
     let index = Index::new(
-        Normalizer::new(db.index.normalizer().ranges()),
+        Normalizer::new(db.index.normalizer().ranges()).covering(keep.iter().map(|r| &r.features)),
         keep.iter()
             .map(|r| (r.idx, r.features, r.params.expect("filtered")))
             .collect(),
@@ -92,7 +81,7 @@ pub fn holdout(
         .par_iter()
         .map(|r| -> Result<HeldOut, DbError> {
             let p = index.interpolate(&r.features, k, interpolation);
-            let situation = builder.situation(&r.features)?;
+            let situation = builder.situation_of(r)?;
             let setup = builder.setup(&situation);
             let e = resimulate(&setup, &builder.verify, &p.params, false)?
                 .map_or(f64::INFINITY, |s| s.outcome.energy);

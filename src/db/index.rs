@@ -3,8 +3,9 @@
 //!
 //! **Normalisation**: a varied feature with range [lo, hi] maps to u = (x − lo) / (hi − lo), so
 //! the database's box is the unit cube; a feature the database does not vary maps to 0 (it adds
-//! nothing to distances). Distances are Euclidean in u. A query outside the box is clamped onto
-//! it (and reported as extrapolated, per feature).
+//! nothing to distances). Distances are Euclidean in u. A query outside the entries' bounds — the
+//! box, widened to hold any entry outside it (a grown database's, [`super::grow`]) — is clamped
+//! onto them (and reported as extrapolated, per feature).
 //!
 //! **Interpolations** of the k nearest entries' parameters (each then clamped to [0, 1]):
 //! - `nearest`: the nearest entry's (weight 1).
@@ -28,18 +29,52 @@ use crate::wingbeat::WingbeatParams;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Normalizer {
     ranges: Vec<(Feature, f64, f64)>,
+    /// Per varied feature, the [lo, hi] queries are clamped to: the box, or wider (see
+    /// [`Normalizer::covering`]).
+    bounds: Vec<(f64, f64)>,
 }
 
 impl Normalizer {
     pub fn new(ranges: &[(Feature, f64, f64)]) -> Self {
         Self {
             ranges: ranges.to_vec(),
+            bounds: ranges.iter().map(|r| (r.1, r.2)).collect(),
         }
     }
 
-    /// The varied features with their ranges.
+    /// The same normalisation, with the bounds widened to hold every one of `features`.
+    pub fn covering<'f>(mut self, features: impl IntoIterator<Item = &'f Features>) -> Self {
+        for f in features {
+            for ((feature, _, _), (lo, hi)) in self.ranges.iter().zip(self.bounds.iter_mut()) {
+                let x = f[feature.index()];
+                *lo = lo.min(x);
+                *hi = hi.max(x);
+            }
+        }
+        self
+    }
+
+    /// The varied features with their ranges (the box).
     pub fn ranges(&self) -> &[(Feature, f64, f64)] {
         &self.ranges
+    }
+
+    /// The varied features with the bounds queries are clamped to.
+    pub fn bounds(&self) -> impl Iterator<Item = (Feature, f64, f64)> + '_ {
+        self.ranges
+            .iter()
+            .zip(&self.bounds)
+            .map(|(r, b)| (r.0, b.0, b.1))
+    }
+
+    /// u of `f` clamped onto the bounds.
+    pub fn unit_clamped(&self, f: &Features) -> [f64; N_FEATURES] {
+        let mut u = self.unit(f);
+        for ((feature, lo, hi), (blo, bhi)) in self.ranges.iter().zip(&self.bounds) {
+            let k = feature.index();
+            u[k] = u[k].clamp((blo - lo) / (hi - lo), (bhi - lo) / (hi - lo));
+        }
+        u
     }
 
     /// u of `f` (unclamped).
@@ -52,10 +87,9 @@ impl Normalizer {
         u
     }
 
-    /// The names of the varied features of `f` outside the box.
+    /// The names of the varied features of `f` outside the bounds.
     pub fn outside(&self, f: &Features) -> Vec<&'static str> {
-        self.ranges
-            .iter()
+        self.bounds()
             .filter(|(feature, lo, hi)| {
                 let x = f[feature.index()];
                 !(*lo..=*hi).contains(&x)
@@ -134,14 +168,16 @@ impl Index {
         &self.norm
     }
 
-    /// The `k` nearest entries to `f` (clamped onto the box): (item, distance), nearest first.
+    /// The `k` nearest entries to `f` (clamped onto the bounds): (item, distance), nearest first.
     pub fn nearest(&self, f: &Features, k: usize) -> Vec<(usize, f64)> {
-        let mut u = self.norm.unit(f);
-        for (feature, _, _) in self.norm.ranges() {
-            let j = feature.index();
-            u[j] = u[j].clamp(0.0, 1.0);
-        }
-        self.nearest_unit(&u, k)
+        self.nearest_unit(&self.norm.unit_clamped(f), k)
+    }
+
+    /// The distance from `f` itself (not clamped) to its nearest entry (∞ when empty).
+    pub fn distance(&self, f: &Features) -> f64 {
+        self.nearest_unit(&self.norm.unit(f), 1)
+            .first()
+            .map_or(f64::INFINITY, |n| n.1)
     }
 
     fn nearest_unit(&self, u: &[f64; N_FEATURES], k: usize) -> Vec<(usize, f64)> {
@@ -212,10 +248,7 @@ impl Index {
         if near.len() < m + 2 {
             return None;
         }
-        let mut uq = self.norm.unit(f);
-        for &j in &dims {
-            uq[j] = uq[j].clamp(0.0, 1.0);
-        }
+        let uq = self.norm.unit_clamped(f);
         let h = near.last().map_or(1.0, |n| n.1).max(1e-12);
         let n = near.len();
         let x = DMatrix::from_fn(n, m + 1, |i, c| {

@@ -10,10 +10,12 @@
 //! - [`index`]: k-d tree, normalisation, nearest / idw / lwr.
 //! - [`controller`]: the [`crate::synth::Controller`] of `fly --controller`.
 //! - [`holdout`]: leave-out validation.
+//! - [`grow`]: new entries in the situations the controller's flights pass through.
 
 pub mod build;
 pub mod controller;
 pub mod features;
+pub mod grow;
 pub mod holdout;
 pub mod index;
 pub mod spec;
@@ -146,7 +148,10 @@ impl Database {
         }
         Ok(Self {
             path: path.to_path_buf(),
-            index: Index::new(Normalizer::new(&ranges), entries),
+            index: Index::new(
+                Normalizer::new(&ranges).covering(entries.iter().map(|e| &e.1)),
+                entries,
+            ),
             meta,
             rows,
             settled_features,

@@ -8,7 +8,7 @@ use super::DbError;
 use super::features::{Feature, Features, N_FEATURES};
 use crate::store::{ColumnType, Store, Table};
 use crate::synth::verify::Verification;
-use crate::synth::{BeatResult, Verdict};
+use crate::synth::{BeatResult, BeatStart, Verdict};
 use crate::wingbeat::{N_PARAMS, WingbeatParams};
 
 /// The entries table.
@@ -46,6 +46,43 @@ pub struct EntryRow {
     pub warm_start: String,
     /// Wall time of its optimization and verification, s (shared with the wave's others).
     pub wall_s: f64,
+    /// The start its situation is (a grown entry's: a state a controller flight passed
+    /// through, table `starts`); `None`: the settled state with the features set.
+    pub start: Option<Box<BeatStart>>,
+}
+
+/// The table of grown entries' starts: `start`, the [`BeatStart`] as JSON (bit for bit).
+pub const STARTS: &str = "starts";
+
+fn starts_layout() -> Table {
+    Table {
+        name: STARTS.into(),
+        columns: vec![("start".into(), ColumnType::Text)],
+    }
+}
+
+/// Stores `rows` and their starts in one transaction (creating table `starts` when a row has
+/// one and the database has none).
+pub fn insert(store: &mut Store, rows: &[EntryRow]) -> Result<(), DbError> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let values: Vec<(i64, Vec<Value>)> = rows.iter().map(EntryRow::values).collect();
+    let starts: Vec<(i64, Vec<Value>)> = rows
+        .iter()
+        .filter_map(|r| {
+            let json = serde_json::to_string(r.start.as_ref()?).expect("a finite start");
+            Some((r.idx as i64, vec![Value::Text(json)]))
+        })
+        .collect();
+    let (columns, start_columns) = (column_names(), vec!["start".to_string()]);
+    let mut tables: Vec<crate::store::Rows<'_>> = vec![(TABLE, &columns, &values)];
+    if !starts.is_empty() {
+        store.ensure_table(&starts_layout())?;
+        tables.push((STARTS, &start_columns, &starts));
+    }
+    store.insert_all(&tables)?;
+    Ok(())
 }
 
 /// Column names after `idx`.
@@ -108,6 +145,7 @@ impl EntryRow {
             seed: 0,
             warm_start: warm_start.to_string(),
             wall_s,
+            start: None,
         };
         match result {
             BeatResult::Accepted(a) => {
@@ -222,6 +260,7 @@ impl EntryRow {
             seed: int(i0 + 2)? as u64,
             warm_start: text(i0 + 3)?,
             wall_s: real(i0 + 4)?,
+            start: None,
         })
     }
 }
@@ -236,12 +275,26 @@ pub fn read_rows(store: &Store) -> Result<Vec<EntryRow>, DbError> {
             store.path().display()
         )));
     }
-    store
+    let bad = |m: String| DbError::Input(format!("{}: {m}", store.path().display()));
+    let mut rows: Vec<EntryRow> = store
         .rows(TABLE)?
         .iter()
-        .map(|(idx, v)| {
-            EntryRow::from_values(*idx, v)
-                .map_err(|m| DbError::Input(format!("{}: {m}", store.path().display())))
-        })
-        .collect()
+        .map(|(idx, v)| EntryRow::from_values(*idx, v).map_err(bad))
+        .collect::<Result<_, _>>()?;
+    if store.has_table(STARTS)? {
+        let mut starts: std::collections::HashMap<i64, Box<BeatStart>> = store
+            .rows(STARTS)?
+            .into_iter()
+            .map(|(idx, v)| match v.first() {
+                Some(Value::Text(json)) => serde_json::from_str(json)
+                    .map(|s| (idx, Box::new(s)))
+                    .map_err(|e| bad(format!("start of entry {idx}: {e}"))),
+                _ => Err(bad(format!("start of entry {idx} is not text"))),
+            })
+            .collect::<Result<_, _>>()?;
+        for r in &mut rows {
+            r.start = starts.remove(&(r.idx as i64));
+        }
+    }
+    Ok(rows)
 }

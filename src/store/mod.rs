@@ -55,6 +55,20 @@ pub struct Table {
     pub columns: Vec<(String, ColumnType)>,
 }
 
+impl Table {
+    /// `{create} name (idx INTEGER PRIMARY KEY, columns…);`
+    fn create_sql(&self, create: &str) -> String {
+        let cols: Vec<String> = std::iter::once("idx INTEGER PRIMARY KEY".to_string())
+            .chain(
+                self.columns
+                    .iter()
+                    .map(|(n, ty)| format!("{} {}", quoted(n), ty.sql())),
+            )
+            .collect();
+        format!("{create} {} ({});", quoted(&self.name), cols.join(", "))
+    }
+}
+
 /// SHA-256 of `bytes`, lower-case hex (what a store's meta `spec_sha256` holds).
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
@@ -68,6 +82,9 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 pub fn quoted(name: &str) -> String {
     format!("\"{}\"", name.replace('"', "\"\""))
 }
+
+/// Rows for one table: its name, the columns after `idx`, and (idx, values) per row.
+pub type Rows<'r> = (&'r str, &'r [String], &'r [(i64, Vec<Value>)]);
 
 /// An open store.
 pub struct Store {
@@ -107,19 +124,8 @@ impl Store {
         tx.execute_batch("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);")
             .map_err(|e| sql(path, e))?;
         for t in tables {
-            let cols: Vec<String> = std::iter::once("idx INTEGER PRIMARY KEY".to_string())
-                .chain(
-                    t.columns
-                        .iter()
-                        .map(|(n, ty)| format!("{} {}", quoted(n), ty.sql())),
-                )
-                .collect();
-            tx.execute_batch(&format!(
-                "CREATE TABLE {} ({});",
-                quoted(&t.name),
-                cols.join(", ")
-            ))
-            .map_err(|e| sql(path, e))?;
+            tx.execute_batch(&t.create_sql("CREATE TABLE"))
+                .map_err(|e| sql(path, e))?;
         }
         let entries =
             std::iter::once(("format".to_string(), format.to_string())).chain(meta.iter().cloned());
@@ -186,6 +192,41 @@ impl Store {
         &self.path
     }
 
+    /// Creates `table` unless the store has a table of that name.
+    pub fn ensure_table(&mut self, table: &Table) -> Result<(), StoreError> {
+        self.conn
+            .execute_batch(&table.create_sql("CREATE TABLE IF NOT EXISTS"))
+            .map_err(|e| sql(&self.path, e))
+    }
+
+    /// Whether the store has a table named `table`.
+    pub fn has_table(&self, table: &str) -> Result<bool, StoreError> {
+        self.conn
+            .query_row(
+                "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
+                [table],
+                |r| r.get::<_, i64>(0),
+            )
+            .map(|n| n > 0)
+            .map_err(|e| sql(&self.path, e))
+    }
+
+    /// Writes a consistent copy of this store to `dst` (SQLite's `VACUUM INTO`); refuses an
+    /// existing `dst`.
+    pub fn copy_to(&self, dst: &Path) -> Result<(), StoreError> {
+        if dst.exists() {
+            return Err(StoreError::Exists(dst.to_path_buf()));
+        }
+        let name = dst.to_str().ok_or_else(|| StoreError::Foreign {
+            path: dst.to_path_buf(),
+            message: "not a UTF-8 path".into(),
+        })?;
+        self.conn
+            .execute("VACUUM INTO ?1", [name])
+            .map(|_| ())
+            .map_err(|e| sql(dst, e))
+    }
+
     /// Meta value of `key`, if set.
     pub fn meta(&self, key: &str) -> Result<Option<String>, StoreError> {
         match self
@@ -250,9 +291,14 @@ impl Store {
         columns: &[String],
         rows: &[(i64, Vec<Value>)],
     ) -> Result<(), StoreError> {
+        self.insert_all(&[(table, columns, rows)])
+    }
+
+    /// [`Store::insert`] into several tables, all in one transaction.
+    pub fn insert_all(&mut self, tables: &[Rows<'_>]) -> Result<(), StoreError> {
         let path = self.path.clone();
         let tx = self.conn.transaction().map_err(|e| sql(&path, e))?;
-        {
+        for &(table, columns, rows) in tables {
             let names: Vec<String> = std::iter::once("idx".to_string())
                 .chain(columns.iter().map(|c| quoted(c)))
                 .collect();
