@@ -638,6 +638,31 @@ fn a_database_grows_along_a_controller_flight() {
     ]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("0 entries added"));
     assert_eq!(entries(&grown).len(), 8);
+    // --situations features: the same visited features, made into situations as built ones
+    // (no starts stored).
+    let by_features = dir.join("by_features.sqlite");
+    let args = grow(&by_features, &["--rounds", "1", "--situations", "features"]);
+    run_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let rows = entries(&by_features);
+    assert_eq!(rows.len(), 8);
+    let featured = |r: &[String]| r[..3].to_vec();
+    assert_eq!(
+        rows.iter().map(|r| featured(r)).collect::<Vec<_>>(),
+        entries(&grown)
+            .iter()
+            .map(|r| featured(r))
+            .collect::<Vec<_>>(),
+        "the same situations' features (idx, speed, climb)"
+    );
+    let tables: i64 = rusqlite::Connection::open(&by_features)
+        .unwrap()
+        .query_row(
+            "SELECT COUNT(*) FROM sqlite_master WHERE name = 'starts'",
+            [],
+            |r| r.get(0),
+        )
+        .unwrap();
+    assert_eq!(tables, 0);
     // Leave-out re-creates the grown entries' situations from their stored starts.
     let h = run_ok(&["db", "holdout", s(&grown), "--every", "2", "--json"]);
     let h: serde_json::Value = serde_json::from_slice(&h.stdout).unwrap();

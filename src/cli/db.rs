@@ -141,6 +141,9 @@ pub struct GrowArgs {
     /// Evaluations per new entry (default: the database's spec's budget).
     #[arg(long, value_name = "EVALS")]
     pub budget: Option<usize>,
+    /// A new entry's situation: the visited start itself, or its features set on the settled state as a built entry's.
+    #[arg(long, value_enum, default_value = "starts")]
+    pub situations: wingfarm::db::grow::Situations,
     /// The controller's neighbours per query.
     #[arg(long, default_value_t = 4)]
     pub k: usize,
@@ -395,6 +398,7 @@ fn grow(args: &GrowArgs) -> Result<(), CliError> {
         interpolation: args.interpolation,
         max_wingbeats: args.max_wingbeats,
         budget: args.budget,
+        situations: args.situations,
     };
     eprintln!(
         "growing {} along {} flights, {} rounds (at most {} new entries per flight and round, spacing {}), on {}",

@@ -60,6 +60,19 @@ pub struct GrowOptions {
     pub max_wingbeats: Option<usize>,
     /// Evaluations per new entry (default: the database's).
     pub budget: Option<usize>,
+    /// What a new entry's situation is made of.
+    pub situations: Situations,
+}
+
+/// What a grown entry's situation is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Situations {
+    /// The visited start itself (wings, feathers, previous wingbeat; stored in `starts`).
+    Starts,
+    /// The visited features only, set on the settled state as a built entry's (for comparison:
+    /// docs/validation.md section 9).
+    Features,
 }
 
 /// One training flight of a round.
@@ -81,8 +94,9 @@ pub struct Round {
     /// Entries with a wingbeat before the round.
     pub entries_before: usize,
     pub flights: Vec<Flown>,
-    /// Evaluations per new entry.
+    /// Evaluations per new entry, and what its situation is made of.
     pub budget: usize,
+    pub situations: Situations,
     /// Entries written, and of them diverged.
     pub written: usize,
     pub diverged: usize,
@@ -211,7 +225,10 @@ pub fn grow_round(
     let todo: Vec<usize> = (first..first + taken.len()).collect();
     let situations: Vec<Situation> = taken
         .iter()
-        .map(|(f, start)| builder.situation_at(f, start))
+        .map(|(f, start)| match opts.situations {
+            Situations::Starts => builder.situation_at(f, start),
+            Situations::Features => builder.situation(f),
+        })
         .collect::<Result<_, _>>()?;
     let guesses: Vec<(WingbeatParams, String)> = situations
         .iter()
@@ -242,6 +259,7 @@ pub fn grow_round(
     let round = Round {
         entries_before,
         budget: builder.settings.population.max_evaluations,
+        situations: opts.situations,
         flights: flown,
         written: summary.written,
         diverged: summary.diverged,
