@@ -22,7 +22,7 @@
 //! not bit for bit the uninterrupted one; every entry it holds is complete.
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -266,7 +266,8 @@ pub fn grow_round(
         evaluations: summary.evaluations,
         farm_s: summary.farm_s,
         wall_s: clock.elapsed().as_secs_f64(),
-        stopped: summary.stopped,
+        // Raised while the flights flew (their wingbeats interrupted) or during the wave.
+        stopped: summary.stopped || stop.load(Ordering::SeqCst),
     };
     let mut rounds: Vec<Round> = match store.meta("grown")? {
         Some(text) => serde_json::from_str(&text).map_err(|_| {
