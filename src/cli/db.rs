@@ -81,12 +81,7 @@ impl InterpArgs {
         if self.db_entries == Some(0) {
             return Err(CliError::Input("--db-entries must be at least 1".into()));
         }
-        if self.k == 0 {
-            return Err(CliError::Input(
-                "--k 0: the controller needs at least one neighbour".into(),
-            ));
-        }
-        Ok(())
+        check_k(self.k)
     }
 }
 
@@ -154,6 +149,16 @@ pub struct GrowArgs {
     /// GPU adapter (index or part of the name, see `wingfarm adapters`).
     #[arg(long)]
     pub adapter: Option<String>,
+}
+
+/// Refuses k = 0 (`fly --controller`, `db query|holdout|grow`).
+fn check_k(k: usize) -> Result<(), CliError> {
+    if k == 0 {
+        return Err(CliError::Input(
+            "--k 0: the controller needs at least one neighbour".into(),
+        ));
+    }
+    Ok(())
 }
 
 pub fn db_error(e: DbError) -> CliError {
@@ -352,11 +357,7 @@ fn build(args: &BuildArgs) -> Result<(), CliError> {
 }
 
 fn grow(args: &GrowArgs) -> Result<(), CliError> {
-    if args.k == 0 {
-        return Err(CliError::Input(
-            "--k 0: the controller needs at least one neighbour".into(),
-        ));
-    }
+    check_k(args.k)?;
     if args.per_flight == 0 || args.rounds == 0 || args.budget == Some(0) {
         return Err(CliError::Input(
             "--rounds, --per-flight and --budget must be at least 1".into(),
