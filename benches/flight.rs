@@ -1,6 +1,7 @@
 //! Flight step costs on the reference: one step of the full pipeline (kinematics → feathers →
 //! aero → control → dynamics → integrate, plus the objective's kinematics) for each bundled
-//! flight scene at its own time step and integrator (RK4), aerodynamics on and off, f64.
+//! flight scene at its own time step and integrator (RK4), aerodynamics on, off, and held over
+//! each step (`rk4:DT:held`), f64.
 //!
 //! Run with `cargo bench --bench flight`. The states advance along a real wingbeat (the default
 //! parameters), restarted from the flight's initial state every wingbeat.
@@ -21,9 +22,14 @@ fn bench_flights(c: &mut Criterion) {
         let flight =
             load_flight(&dir.join(format!("{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
         let p = default_params(&flight.flyer);
-        for aero in [true, false] {
+        for (aero, aero_held, what) in [
+            (true, false, "aero"),
+            (false, false, "no_aero"),
+            (true, true, "aero_held"),
+        ] {
             let mut opts = RunOptions::of_flight(&flight);
             opts.aero = aero;
+            opts.aero_held = aero_held;
             let beats = flight.flyer.wingbeat.as_ref().map(|_| Beats {
                 prev: None,
                 cur: &p,
@@ -34,10 +40,7 @@ fn bench_flights(c: &mut Criterion) {
             let mut acc = ObjectiveAccumulator::new();
             let restart = (0.1 / flight.dt) as usize;
             let mut k = 0;
-            let label = format!(
-                "flight_step/{name}/{}",
-                if aero { "aero" } else { "no_aero" }
-            );
+            let label = format!("flight_step/{name}/{what}");
             c.bench_function(&label, |b| {
                 b.iter(|| {
                     if k == restart {

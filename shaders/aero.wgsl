@@ -8,6 +8,24 @@ const TAU: f32 = 6.28318530717959;
 
 var<private> wind_now: vec3<f32>;  // wind at the current evaluation time, m/s, world
 
+// The held-aerodynamics scheme (src/aero/mod.rs `HeldAero`): the step's first evaluation records
+// what stage aero added to each feathered body in the body's frame, f_body = R^T f, tau_body =
+// R^T tau; its later evaluations add R f_body, R tau_body at their own orientation R.
+var<private> aero_held: bool;
+var<private> held_force: array<vec3<f32>, N_BODIES>;
+var<private> held_torque: array<vec3<f32>, N_BODIES>;
+
+fn hold_aero(body: u32) {
+    let rt = transpose(kin_rot[body]);
+    held_force[body] = rt * fext_force[body];
+    held_torque[body] = rt * fext_torque[body];
+}
+
+fn apply_held_aero(body: u32) {
+    fext_force[body] += kin_rot[body] * held_force[body];
+    fext_torque[body] += kin_rot[body] * held_torque[body];
+}
+
 fn aero_word(i: u32) -> f32 { return aero_vec4[i / 4u][i % 4u]; }
 
 // Piecewise cubic Hermite curve at word offset o: header (n segments, G cells, 1/cell width, 0),

@@ -1,7 +1,8 @@
 // The batch step: one candidate per invocation, `params.steps` steps per dispatch. The step is the
 // ordered list of stages: set_prescribed -> kinematics -> forces -> dynamics -> integrate, where
 // the generated `forces` of a flight batch runs feathers -> aero -> control; after each step a
-// flight batch updates the feathers and samples the objective (the generated `after_step`).
+// flight batch updates the feathers and samples the objective (the generated `after_step`). A
+// candidate with its aerodynamics held (`aero_held`) runs feathers -> aero at stage 0 only.
 
 @group(0) @binding(7) var<storage, read_write> probe_out: array<f32>;
 // Steps each candidate has completed since its upload (diverged candidates stop counting). Some adapters cut long invocations short:
@@ -18,6 +19,8 @@ var<private> cand: u32;
 // dispatch's, which a flight batch's `load_flight` replaces by the candidate's own.
 var<private> clock0: f32;
 var<private> scheme: u32;
+// The derivative evaluation's index within its step (0 = the step's first; RK4 0..3).
+var<private> stage: u32;
 
 // Stage `forces`, per body: joint forces from outside (tau_in) minus viscous damping, external
 // forces cleared (a flight batch then adds aerodynamics and PD torques).
@@ -57,6 +60,7 @@ fn advance(t: f32, dt: f32, h0: u32) {
         // RK4 stage k at t + c_k dt with weight w_k; the next stage starts at x0 + h_k k_k.
         let c = select(0.5, select(0.0, 1.0, k == 3u), k == 0u || k == 3u);
         let hk = h0 + select(1u, select(0u, 2u, k == 3u), k == 0u || k == 3u);
+        stage = k;
         derivative(t + c * dt, hk);
         if (rk4) {
             let w = select(2.0, 1.0, k == 0u || k == 3u);
@@ -110,6 +114,7 @@ fn probe_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (cand >= params.n_candidates) { return; }
     load_state();
     load_flight();
+    stage = 0u;
     set_prescribed(params.t0, true);
     kinematics();
     forces(params.t0, 0u);

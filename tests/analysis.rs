@@ -134,6 +134,7 @@ fn periodic_orbit_and_multipliers_of_a_damped_slider_match_the_closed_form() {
         RunOptions {
             dt: 1e-3,
             integrator: Integrator::Rk4,
+            aero_held: false,
             aero: false,
             wind: Default::default(),
         },
@@ -335,6 +336,7 @@ fn glider_problem_of(scene: &str, speed: f64) -> TrimProblem {
         RunOptions {
             dt: 1e-3,
             integrator: Integrator::Rk4,
+            aero_held: false,
             aero: true,
             wind: Default::default(),
         },

@@ -31,6 +31,7 @@ fn comanche_trim() -> analysis::Trim {
         RunOptions {
             dt: 0.01,
             integrator: Integrator::Rk4,
+            aero_held: false,
             aero: true,
             wind: Default::default(),
         },

@@ -322,6 +322,12 @@ fn flight_files_report_located_errors() {
     assert_eq!(e.key, "wind.gusts[0]", "{e}");
     let e = flight_err(&format!("params = \"nope.toml\"\n{base}"));
     assert_eq!((e.key.as_str(), e.line), ("params", 1), "{e}");
+    let e = flight_err(&format!("aero_held = \"yes\"\n{base}"));
+    assert_eq!((e.key.as_str(), e.line), ("aero_held", 1), "{e}");
+    let at = repo().join("tests/fixtures/flights/base.toml");
+    let held = load_flight_str(&format!("aero_held = true\n{base}"), &at).unwrap();
+    assert!(held.aero_held && RunOptions::of_flight(&held).scheme().aero_held);
+    assert!(!load_flight_str(&base, &at).unwrap().aero_held);
     // A planar root (the ibis) cannot start rotated or off its plane.
     let ibis = std::fs::read_to_string(repo().join("scenes/flights/bald_ibis_level.toml"))
         .unwrap()
@@ -333,4 +339,53 @@ fn flight_files_report_located_errors() {
     assert_eq!(e.key, "initial.velocity", "{e}");
     let e = flight_err(&ibis.replace("[initial]", "[initial]\nrpy = [0, 5, 0]"));
     assert_eq!(e.key, "initial.rpy", "{e}");
+}
+
+/// The held-aerodynamics scheme (`rk4:DT:held`, issue 12 item 2) against the paper's RK4 on the
+/// eagle's cruise wingbeat. Holding the aerodynamic forces and feather equilibria over a step
+/// makes a zero-order hold of them over Δt, an O(Δt) error per unit time: the gap to RK4 at the
+/// same Δt must shrink at first order, log₂(gap(Δt) / gap(Δt/2)) ≈ 1 (a held scheme with a bug
+/// would not converge to RK4 at all). Euler has one stage, so its held variant is the same
+/// computation, bit for bit.
+#[test]
+fn held_aerodynamics_converge_to_rk4_at_first_order() {
+    use wingfarm::reference::Integrator;
+    let f = flight("eagle_cruise");
+    let p = default_params(&f.flyer);
+    let run = |integrator: Integrator, dt: f64, aero_held: bool| {
+        let o = RunOptions {
+            dt,
+            integrator,
+            aero_held,
+            ..RunOptions::of_flight(&f)
+        };
+        let r = evaluate_wingbeat::<f64>(
+            &WingbeatJob::first_of_flight(&f, &o, Some(&p)),
+            &mut |_, _| {},
+        )
+        .unwrap();
+        assert_eq!(r.status, Status::Ok);
+        r
+    };
+    let (a, b) = (
+        run(Integrator::Euler, 2.5e-4, false),
+        run(Integrator::Euler, 2.5e-4, true),
+    );
+    assert_eq!(a.end, b.end, "Euler: held and not held differ");
+    assert_eq!(a.energy.to_bits(), b.energy.to_bits());
+
+    let gap = |dt: f64| {
+        let (r, h) = (
+            run(Integrator::Rk4, dt, false),
+            run(Integrator::Rk4, dt, true),
+        );
+        (r.end_trunk.pos - h.end_trunk.pos).norm() + (r.end_trunk.vel - h.end_trunk.vel).norm()
+    };
+    let g: Vec<f64> = [1e-3, 5e-4, 2.5e-4].iter().map(|&dt| gap(dt)).collect();
+    let orders: Vec<f64> = g.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    eprintln!("held vs RK4 end-trunk gap {g:.3?} at Δt = 1, 0.5, 0.25 ms; orders {orders:.3?}");
+    assert!(g[0] > 0.0, "holding the aerodynamics changed nothing");
+    for o in orders {
+        assert!((o - 1.0).abs() < 0.3, "observed order {o}, expected 1");
+    }
 }

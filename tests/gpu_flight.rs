@@ -94,12 +94,22 @@ fn whole_wingbeats_match_the_f64_reference() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(257);
     let mut gpu = BatchEvaluator::gpu(ctx);
-    for (i, name) in ["eagle_cruise", "raven_cruise", "sparrow_cruise"]
-        .iter()
-        .enumerate()
+    // Each bird at its scene's scheme, and the eagle with its aerodynamics held over the steps.
+    for (i, (name, aero_held)) in [
+        ("eagle_cruise", false),
+        ("raven_cruise", false),
+        ("sparrow_cruise", false),
+        ("eagle_cruise", true),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let f = flight(name);
-        let opts = RunOptions::of_flight(&f);
+        let opts = RunOptions {
+            aero_held,
+            ..RunOptions::of_flight(&f)
+        };
+        let name = format!("{name}{}", if aero_held { " (aero held)" } else { "" });
         let setup = BeatSetup::first_of_flight(&f, &opts);
         let params = random_params(100 + i as u64, n);
         let t = std::time::Instant::now();

@@ -98,6 +98,7 @@ fn a_screened_synthesis_scores_with_the_scheme_and_verifies_with_the_scenes() {
     settings.screen = Some(Scheme {
         integrator: Integrator::Euler,
         dt: 0.0001,
+        aero_held: false,
     });
     let mut ev = BatchEvaluator::new(BackendChoice::Cpu, None).unwrap();
     let synth = Synth::new(&flight, &settings, &mut ev, None);

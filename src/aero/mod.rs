@@ -269,6 +269,31 @@ pub struct AeroForces<T: Real> {
     /// computed yet). The objective's sample after a step computes them at the state the next
     /// step's first RK4 stage starts from, which then reuses them.
     frames_of: Option<(Vec<T>, Vec<T>)>,
+    /// Aerodynamics held over a step ([`crate::reference::Scheme::aero_held`]); `None`: every
+    /// evaluation is a full one.
+    held: Option<HeldAero<T>>,
+}
+
+/// The held-aerodynamics scheme's state: between [`AeroForces::begin_step`] and
+/// [`AeroForces::end_step`] the first evaluation is a full one and records what it added to each
+/// body, in the body's frame (force, N; torque about the centre of mass, N·m); the later ones add
+/// the same body-frame force and torque rotated by the body's orientation at their own state. The
+/// feather equilibria, angles of attack and downwash histories stay those of the first.
+#[derive(Clone, Debug)]
+struct HeldAero<T: Real> {
+    phase: HeldPhase,
+    force: Vec<Vector3<T>>,
+    torque: Vec<Vector3<T>>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum HeldPhase {
+    /// Outside a step: full evaluations, nothing recorded (e.g. a force probe between steps).
+    Idle,
+    /// The step's first evaluation is next: full, recorded.
+    First,
+    /// Later evaluations of the step: the recorded forces.
+    Holding,
 }
 
 /// Geometry of one vane segment (body frame): root P_i, area centre C_i, shaft e_i, normal n_i.
@@ -376,7 +401,33 @@ impl<T: Real> AeroForces<T> {
             fseg_root: vec![Vector3::zeros(); ns],
             bend_trig: BendTrig::new(ns),
             frames_of: None,
+            held: None,
             model,
+        }
+    }
+
+    /// Switches the held-aerodynamics scheme on or off ([`crate::reference::Scheme::aero_held`]).
+    /// When on, bracket each step's evaluations with [`Self::begin_step`] and [`Self::end_step`].
+    pub fn set_held(&mut self, on: bool) {
+        self.held = on.then(|| HeldAero {
+            phase: HeldPhase::Idle,
+            force: Vec::new(),
+            torque: Vec::new(),
+        });
+    }
+
+    /// A step begins: its next evaluation is a full one whose forces the later ones reuse (held
+    /// scheme only; a no-op otherwise).
+    pub fn begin_step(&mut self) {
+        if let Some(h) = &mut self.held {
+            h.phase = HeldPhase::First;
+        }
+    }
+
+    /// The step is over: evaluations are full ones again until the next [`Self::begin_step`].
+    pub fn end_step(&mut self) {
+        if let Some(h) = &mut self.held {
+            h.phase = HeldPhase::Idle;
         }
     }
 
@@ -490,6 +541,41 @@ impl<T: Real> AeroForces<T> {
 
 impl<T: Real> Forces<T> for AeroForces<T> {
     fn apply(&mut self, at: &ForceInput<'_, T>, out: &mut ForceOutput<'_, T>) {
+        let Some(h) = &mut self.held else {
+            return self.evaluate(at, out);
+        };
+        let rot = &at.kin.world_rot;
+        match h.phase {
+            HeldPhase::Idle => self.evaluate(at, out),
+            HeldPhase::Holding => {
+                // f = R f_body, τ = R τ_body at this evaluation's orientation.
+                for (b, f) in out.fext.iter_mut().enumerate() {
+                    f.force += rot[b] * h.force[b];
+                    f.torque += rot[b] * h.torque[b];
+                }
+            }
+            HeldPhase::First => {
+                let n = out.fext.len();
+                h.force.clear();
+                h.torque.clear();
+                h.force.extend(out.fext.iter().map(|f| f.force));
+                h.torque.extend(out.fext.iter().map(|f| f.torque));
+                self.evaluate(at, out);
+                let h = self.held.as_mut().expect("held");
+                // What this evaluation added, into each body's frame: f_body = Rᵀ f.
+                for b in 0..n {
+                    h.force[b] = rot[b].tr_mul(&(out.fext[b].force - h.force[b]));
+                    h.torque[b] = rot[b].tr_mul(&(out.fext[b].torque - h.torque[b]));
+                }
+                h.phase = HeldPhase::Holding;
+            }
+        }
+    }
+}
+
+impl<T: Real> AeroForces<T> {
+    /// One full evaluation of stages feathers and aero at `at`, added into `out`.
+    fn evaluate(&mut self, at: &ForceInput<'_, T>, out: &mut ForceOutput<'_, T>) {
         let ForceInput {
             mech, kin, t, q, ..
         } = *at;

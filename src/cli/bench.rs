@@ -1,5 +1,6 @@
-//! `wingfarm bench --backend gpu|cpu [--adapter A] --scene FLIGHT --population 1,64,1024 [--json]`:
-//! throughput of the batch evaluator on a flight scene's first wingbeat.
+//! `wingfarm bench --backend gpu|cpu [--adapter A] --scene FLIGHT --population 1,64,1024
+//! [--scheme INTEGRATOR:DT[:held]] [--json]`: throughput of the batch evaluator on a flight
+//! scene's first wingbeat, at the scene's scheme or the one given.
 //!
 //! Candidates are the scene's starting parameters (its params file, else the default) with every
 //! value perturbed uniformly by ±`spread` (what an optimizer's population looks like). A bird-step
@@ -41,6 +42,10 @@ pub struct Args {
     /// Half-width of the uniform perturbation of the starting parameters.
     #[arg(long, default_value_t = 0.05)]
     pub spread: f64,
+    /// Score with this scheme instead of the scene's, `INTEGRATOR:DT[:held]` (e.g.
+    /// `rk4:0.001:held`: aerodynamics held over each step).
+    #[arg(long)]
+    pub scheme: Option<wingfarm::reference::Scheme>,
     /// Print the results as JSON.
     #[arg(long)]
     pub json: bool,
@@ -74,6 +79,8 @@ struct Report {
     build: Option<BuildTimes>,
     dt: f64,
     integrator: String,
+    /// The scheme scored with, `INTEGRATOR:DT[:held]`.
+    scheme: String,
     rows: Vec<Row>,
 }
 
@@ -127,7 +134,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     if let Some(n) = &ev.notice {
         eprintln!("notice: {n}");
     }
-    let opts = RunOptions::of_flight(&flight);
+    let mut opts = RunOptions::of_flight(&flight);
+    if let Some(s) = args.scheme {
+        opts = opts.with_scheme(s);
+    }
     let setup = BeatSetup::first_of_flight(&flight, &opts);
     let start = flight
         .params
@@ -190,8 +200,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         device_seconds,
         setup_seconds,
         build,
-        dt: flight.dt,
-        integrator: format!("{:?}", flight.integrator),
+        dt: opts.dt,
+        integrator: format!("{:?}", opts.integrator),
+        scheme: opts.scheme().to_string(),
         rows,
     };
     if args.json {
@@ -199,13 +210,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         return emit(&format!("{json}\n"));
     }
     let mut o = format!(
-        "scene {}\nbackend {}\ndevice {:.2} s, setup {:.2} s (kernel build), dt {} s, {}\n",
-        report.scene,
-        report.backend,
-        report.device_seconds,
-        report.setup_seconds,
-        report.dt,
-        report.integrator
+        "scene {}\nbackend {}\ndevice {:.2} s, setup {:.2} s (kernel build), scheme {}\n",
+        report.scene, report.backend, report.device_seconds, report.setup_seconds, report.scheme
     );
     if let Some(b) = &report.build {
         o.push_str(&format!(

@@ -35,6 +35,10 @@ pub struct Args {
     /// Switch the aerodynamics off (gravity, PD control and prescribed motion only).
     #[arg(long)]
     pub no_aero: bool,
+    /// Simulate with this scheme instead of the scene's, `INTEGRATOR:DT[:held]` (e.g.
+    /// `rk4:0.001:held`: aerodynamics held over each step).
+    #[arg(long)]
+    pub scheme: Option<wingfarm::reference::Scheme>,
 }
 
 /// Loads a flight scene; errors in it (or its bird or params file) are input errors.
@@ -87,6 +91,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let flight = load(&args.flight)?;
     let params = params_of(&flight, args.params.as_deref())?;
     let mut opts = RunOptions::of_flight(&flight);
+    if let Some(scheme) = args.scheme {
+        opts = opts.with_scheme(scheme);
+    }
     opts.aero = !args.no_aero;
     let job = WingbeatJob::first_of_flight(&flight, &opts, params.as_ref());
 
@@ -115,13 +122,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
     let aero_on = opts.aero && flight.flyer.aero.is_some();
     let text = if args.json {
-        let mut j = to_json(&flight, &outcome, aero_on);
+        let mut j = to_json(&flight, &opts, &outcome, aero_on);
         if let Some(p) = &args.trajectory {
             j["trajectory"] = json!(p.display().to_string());
         }
         format!("{}\n", serde_json::to_string_pretty(&j).expect("json"))
     } else {
-        to_text(&flight, &outcome, aero_on)
+        to_text(&flight, &opts, &outcome, aero_on)
     };
     super::emit(&text)
 }
@@ -156,7 +163,12 @@ fn finite_or_null(x: f64) -> serde_json::Value {
     if x.is_finite() { json!(x) } else { json!(null) }
 }
 
-fn to_json(flight: &Flight, o: &WingbeatOutcome, aero: bool) -> serde_json::Value {
+fn to_json(
+    flight: &Flight,
+    opts: &RunOptions,
+    o: &WingbeatOutcome,
+    aero: bool,
+) -> serde_json::Value {
     let w = weights_array(&flight.flyer.weights);
     let terms = o.terms.as_array();
     let mut t = serde_json::Map::new();
@@ -185,8 +197,9 @@ fn to_json(flight: &Flight, o: &WingbeatOutcome, aero: bool) -> serde_json::Valu
         "t0": o.t0,
         "t1": o.t1,
         "steps": o.steps,
-        "dt": flight.dt,
-        "integrator": integrator_name(flight.integrator),
+        "dt": opts.dt,
+        "integrator": integrator_name(opts.integrator),
+        "aero_held": opts.aero_held,
         "end": {
             "com_position": e.pos.iter().map(|&x| finite_or_null(x)).collect::<Vec<_>>(),
             "com_velocity": e.vel.iter().map(|&x| finite_or_null(x)).collect::<Vec<_>>(),
@@ -198,7 +211,7 @@ fn to_json(flight: &Flight, o: &WingbeatOutcome, aero: bool) -> serde_json::Valu
     })
 }
 
-fn to_text(flight: &Flight, o: &WingbeatOutcome, aero: bool) -> String {
+fn to_text(flight: &Flight, opts: &RunOptions, o: &WingbeatOutcome, aero: bool) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
     let m = &flight.flyer.model;
@@ -212,12 +225,17 @@ fn to_text(flight: &Flight, o: &WingbeatOutcome, aero: bool) -> String {
     );
     let _ = writeln!(
         s,
-        "interval  t = {} .. {} s, {} steps of {} s ({})",
+        "interval  t = {} .. {} s, {} steps of {} s ({}{})",
         o.t0,
         o.t1,
         o.steps,
-        flight.dt,
-        integrator_name(flight.integrator)
+        opts.dt,
+        integrator_name(opts.integrator),
+        if opts.aero_held {
+            ", aerodynamics held over each step"
+        } else {
+            ""
+        }
     );
     match o.status {
         Status::Ok => {

@@ -132,6 +132,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             Scheme {
                 integrator: wingfarm::reference::Integrator::Euler,
                 dt: own.dt / 2.0,
+                aero_held: false,
+            },
+            Scheme {
+                aero_held: true,
+                ..own
             },
         ]
     } else {
@@ -174,12 +179,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         report.flight, report.backend, report.candidates, report.spread, report.seed, report.top
     );
     o.push_str(
-        "scheme            ok   best E   spearman  top overlap  best's rank  time ratio  screens\n",
+        "scheme               ok   best E   spearman  top overlap  best's rank  time ratio  screens\n",
     );
     for l in &report.schemes {
         let or_dash = |v: Option<String>| v.unwrap_or_else(|| "—".into());
         o.push_str(&format!(
-            "{:<14} {:>5} {:>8.2} {:>10} {:>12} {:>12} {:>11.3} {:>8}\n",
+            "{:<17} {:>5} {:>8.2} {:>10} {:>12} {:>12} {:>11.3} {:>8}\n",
             l.scheme,
             l.ok,
             l.best_energy,

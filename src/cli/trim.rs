@@ -87,6 +87,7 @@ pub fn solve(args: &TrimArgs) -> Result<Trim, CliError> {
         let opts = RunOptions {
             dt: args.dt.unwrap_or(1e-3),
             integrator: Integrator::Rk4,
+            aero_held: false,
             aero: true,
             wind: flyer
                 .aero

@@ -56,7 +56,8 @@ pub const TIMELINE_PREV_ND: usize = 8 + N_ROLES;
 /// (s), steps (as f32), the candidate's own wind w_c (3, m/s, world: the kernel's wind is its
 /// timeline's plus w_c, see [`crate::farm::gpu::GpuFlight`]), u^u (15), u^d (15), its clock at
 /// step 0 (τ₀ = t₀ − t_i, s), its timeline's index, whether a previous wingbeat is blended in
-/// (0/1), its integrator (0 = semi-implicit Euler, 1 = RK4), 2 padding; the integers as f32.
+/// (0/1), its integrator (0 = semi-implicit Euler, 1 = RK4), whether its aerodynamics are held
+/// over each step (0/1, [`crate::reference::Scheme::aero_held`]), 1 padding; the integers as f32.
 pub const BEAT_STRIDE: usize = 44;
 pub const BEAT_DURATION: usize = 0;
 pub const BEAT_D1: usize = 1;
@@ -70,6 +71,7 @@ pub const BEAT_CLOCK0: usize = 8 + 2 * N_ROLES;
 pub const BEAT_TIMELINE: usize = BEAT_CLOCK0 + 1;
 pub const BEAT_HAS_PREV: usize = BEAT_CLOCK0 + 2;
 pub const BEAT_INTEGRATOR: usize = BEAT_CLOCK0 + 3;
+pub const BEAT_AERO_HELD: usize = BEAT_CLOCK0 + 4;
 /// Floats per candidate of the objective accumulator: ∫|ω|dt, max|ω|, ∫τ²u dt (left, right),
 /// max τ²u (left, right), Σ_j ∫b_j² dt, 1 padding (src/objective/terms.rs).
 pub const OBJECTIVE_STRIDE: usize = 8;

@@ -17,6 +17,11 @@
 //! a start state to its end time, accumulates the objective ([`ObjectiveAccumulator`]) and
 //! finalizes it against the merging path back onto the desired path.
 //!
+//! With [`RunOptions::aero_held`] (`rk4:DT:held`) only a step's first derivative evaluation runs
+//! stages feathers and aero; the later ones reuse its body-frame aerodynamic forces
+//! ([`AeroForces::set_held`]), bracketed by [`AeroForces::begin_step`] / [`AeroForces::end_step`]
+//! in [`Runner::step`].
+//!
 //! A step whose state is non-finite or runs away (|v_i| > [`RUNAWAY_VELOCITY`],
 //! |q_i| > [`RUNAWAY_POSITION`]) ends the wingbeat as [`Status::Diverged`] with E = +∞.
 
@@ -67,6 +72,8 @@ pub struct RunOptions {
     /// Time step, s.
     pub dt: f64,
     pub integrator: Integrator,
+    /// Aerodynamic forces and feather equilibria held over each step ([`Scheme::aero_held`]).
+    pub aero_held: bool,
     /// Aerodynamics on (when the flyer has `[aero]`).
     pub aero: bool,
     /// Wind (replaces the bird's `[aero.wind]`).
@@ -79,6 +86,7 @@ impl RunOptions {
         Scheme {
             integrator: self.integrator,
             dt: self.dt,
+            aero_held: self.aero_held,
         }
     }
 
@@ -87,6 +95,7 @@ impl RunOptions {
         Self {
             integrator: scheme.integrator,
             dt: scheme.dt,
+            aero_held: scheme.aero_held,
             ..self.clone()
         }
     }
@@ -96,6 +105,7 @@ impl RunOptions {
         Self {
             dt: f.dt,
             integrator: f.integrator,
+            aero_held: f.aero_held,
             aero: true,
             wind: f.wind.clone(),
         }
@@ -135,7 +145,9 @@ impl<T: Real> Runner<T> {
             (Some(spec), true) => {
                 let mut spec = spec.clone();
                 spec.wind = opts.wind.clone();
-                Some(AeroForces::new(model, &spec)?)
+                let mut aero = AeroForces::new(model, &spec)?;
+                aero.set_held(opts.aero_held);
+                Some(aero)
             }
             _ => None,
         };
@@ -168,9 +180,13 @@ impl<T: Real> Runner<T> {
     pub fn step(&mut self, state: &mut State<T>) -> bool {
         // The force side of a derivative evaluation: stage feathers + aero (body forces), then
         // stage control (joint torques), both added into the zeroed buffers.
+        if let Some(a) = self.aero.as_mut() {
+            a.begin_step();
+        }
         let mut forces = (self.aero.as_mut(), self.control.as_mut());
         self.sim.step_with(state, &mut forces);
         if let Some(a) = self.aero.as_mut() {
+            a.end_step();
             a.update_feathers(self.sim.dt);
         }
         if diverged(state) {

@@ -33,6 +33,10 @@ pub struct FlightFile {
     /// `"rk4"` (default) or `"euler"`.
     #[serde(default)]
     pub integrator: IntegratorName,
+    /// Aerodynamic forces and feather equilibria evaluated once per step and held over its RK4
+    /// stages (default false: evaluated at every stage, as the paper integrates).
+    #[serde(default)]
+    pub aero_held: bool,
     /// Wingbeat parameter file, relative to the flight file (optional).
     pub params: Option<String>,
     /// Length of the evaluated interval of a flyer without `[wingbeat]` (prescribed kinematics),
@@ -103,6 +107,8 @@ pub struct Flight {
     /// Time step, s.
     pub dt: f64,
     pub integrator: Integrator,
+    /// Aerodynamics held over each step (`aero_held = true`; [`crate::reference::Scheme`]).
+    pub aero_held: bool,
     /// State at t = 0 (model conventions: radians, free root v = [ω_body, v_body]); prescribed
     /// joints are on their motion.
     pub initial: State<f64>,
@@ -260,6 +266,7 @@ pub fn load_flight_str(source: &str, path: &FsPath) -> Result<Flight, SceneError
             IntegratorName::Rk2 => Integrator::Rk2,
             IntegratorName::Rk4 => Integrator::Rk4,
         },
+        aero_held: spec.aero_held,
         initial,
         path: path_spline,
         wind,

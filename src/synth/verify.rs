@@ -105,11 +105,13 @@ fn gap_of(backend: &Scored, verified: &Scored) -> Gap {
     }
 }
 
-/// The verification's run options: the setup's wind and aerodynamics, RK4, dt / `substeps`.
+/// The verification's run options: the setup's wind and aerodynamics, RK4 with the aerodynamics
+/// evaluated at every stage (the paper's scheme, whatever the scene's), dt / `substeps`.
 pub fn verify_options(opts: &RunOptions, substeps: usize) -> RunOptions {
     RunOptions {
         dt: opts.dt / substeps as f64,
         integrator: Integrator::Rk4,
+        aero_held: false,
         ..opts.clone()
     }
 }

@@ -28,8 +28,8 @@ use super::batch::{BuildTimes, GpuBatch};
 use super::context::{GpuContext, GpuError};
 use crate::farm::evaluator::{BeatSetup, Candidate, Score, ScoreStatus, invalid_reason};
 use crate::farm::layout::{
-    BEAT_CLOCK0, BEAT_HAS_PREV, BEAT_INTEGRATOR, BEAT_STRIDE, BEAT_TIMELINE, BEAT_WIND,
-    MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK,
+    BEAT_AERO_HELD, BEAT_CLOCK0, BEAT_HAS_PREV, BEAT_INTEGRATOR, BEAT_STRIDE, BEAT_TIMELINE,
+    BEAT_WIND, MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK,
 };
 use crate::farm::pack_flight::{
     FlightPack, beat_steps, beat_words, pack_flyer, timeline_words_with,
@@ -244,6 +244,7 @@ impl GpuFlight {
             w[BEAT_TIMELINE] = slot[c] as f32;
             w[BEAT_HAS_PREV] = if setup.prev.is_some() { 1.0 } else { 0.0 };
             w[BEAT_INTEGRATOR] = setup.opts.integrator as u32 as f32;
+            w[BEAT_AERO_HELD] = if setup.opts.aero_held { 1.0 } else { 0.0 };
             steps.push(n);
         }
         let max_steps = *steps.iter().max().unwrap_or(&1);

@@ -11,8 +11,9 @@
 use std::fmt::Write;
 
 use crate::farm::layout::{
-    BEAT_CLOCK0, BEAT_DOWN, BEAT_HAS_PREV, BEAT_INTEGRATOR, BEAT_TIMELINE, BEAT_UP, JOINT_FIXED,
-    JOINT_FREE, JOINT_PLANAR, JOINT_PRISMATIC, JOINT_REVOLUTE, LayoutError, pack_model,
+    BEAT_AERO_HELD, BEAT_CLOCK0, BEAT_DOWN, BEAT_HAS_PREV, BEAT_INTEGRATOR, BEAT_TIMELINE, BEAT_UP,
+    JOINT_FIXED, JOINT_FREE, JOINT_PLANAR, JOINT_PRISMATIC, JOINT_REVOLUTE, LayoutError,
+    pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
 use crate::model::{Actuation, JointKind, Model};
@@ -286,6 +287,7 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
     line!("    beat_timeline = u32(beats[o + {BEAT_TIMELINE}u]);");
     line!("    beat_has_prev = beats[o + {BEAT_HAS_PREV}u] > 0.5;");
     line!("    scheme = u32(beats[o + {BEAT_INTEGRATOR}u]);");
+    line!("    aero_held = beats[o + {BEAT_AERO_HELD}u] > 0.5;");
     line!("    load_objective();");
     line!("    load_feathers();");
     line!("}}");
@@ -334,12 +336,21 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
         )
     };
 
+    // The bodies that carry feathers: the only ones stage aero adds to (fext is zero before it).
+    let mut aero_bodies: Vec<usize> = pack.groups.iter().map(|g| g.body).collect();
+    aero_bodies.sort_unstable();
+    aero_bodies.dedup();
     line!("fn flight_forces(t: f32, h: u32) {{");
-    line!("    wind_now = wind_at(h);");
-    line!("    feather_spread();");
+    line!("    if (aero_held && stage > 0u) {{");
+    for b in &aero_bodies {
+        line!("        apply_held_aero({b}u);");
+    }
+    line!("    }} else {{");
+    line!("        wind_now = wind_at(h);");
+    line!("        feather_spread();");
     for g in &pack.groups {
         line!(
-            "    feather_frames_group({}u, {}u, {}u, {}u, {}u);",
+            "        feather_frames_group({}u, {}u, {}u, {}u, {}u);",
             g.body,
             g.set,
             g.group,
@@ -348,11 +359,11 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
         );
     }
     for (s, &(inv_area, several)) in pack.sets.iter().enumerate() {
-        line!("    set_overlap({s}u, {}, {several});", lit(inv_area));
+        line!("        set_overlap({s}u, {}, {several});", lit(inv_area));
     }
     for g in &pack.groups {
         line!(
-            "    feather_aero_group_{}({}u, {}u, {}u, {}u, {}u);",
+            "        feather_aero_group_{}({}u, {}u, {}u, {}u, {}u);",
             g.segments,
             g.body,
             g.set,
@@ -361,6 +372,12 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
             g.last
         );
     }
+    line!("        if (aero_held) {{");
+    for b in &aero_bodies {
+        line!("            hold_aero({b}u);");
+    }
+    line!("        }}");
+    line!("    }}");
     line!("    control_targets(t, h);");
     for r in 0..N_ROLES {
         line!("    tau[{}] += {};", pack.roles[r].v_index, pd(r));
