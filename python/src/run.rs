@@ -113,7 +113,7 @@ pub fn simulate<'py>(
     let opts = RunOptions {
         dt,
         integrator,
-        aero_held: scene.flight.as_ref().is_some_and(|f| f.aero_held),
+        aero_held: scene.aero_held(),
         aero,
         wind: scene.wind(),
     };

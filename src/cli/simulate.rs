@@ -145,7 +145,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let opts = RunOptions {
         dt,
         integrator,
-        aero_held: scene.flight.as_ref().is_some_and(|f| f.aero_held),
+        aero_held: scene.aero_held(),
         aero: !args.no_aero,
         wind: scene.wind(),
     };

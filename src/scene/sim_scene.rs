@@ -64,6 +64,12 @@ impl SimScene {
             .unwrap_or(Integrator::Rk4)
     }
 
+    /// Whether the aerodynamics are held over each step: the flight scene's `aero_held`, else
+    /// false.
+    pub fn aero_held(&self) -> bool {
+        self.flight.as_ref().is_some_and(|f| f.aero_held)
+    }
+
     /// The flight scene's wingbeat parameters (its `params` file), if any.
     pub fn params(&self) -> Option<WingbeatParams> {
         self.flight.as_ref().and_then(|f| f.params)
