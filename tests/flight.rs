@@ -250,6 +250,14 @@ fn bird_flight_sections_report_located_errors() {
     assert_eq!(f.line, line_of("duration_min = 0.15"));
     let f = raven_with("g_u = 0.1", "g_u = 2").unwrap_err();
     assert_eq!(f.key, "weights.g_u", "{f}");
+    let f = raven_with("g_u = 0.1", "g_u = 0.1\nv_sample = \"middle\"").unwrap_err();
+    assert_eq!(f.key, "weights.v_sample", "{f}");
+    assert_eq!(f.line, line_of("g_u = 0.1") + 1);
+    assert!(f.message.contains("expected `end` or `mean`"), "{f}");
+    let w = raven_with("g_u = 0.1", "g_u = 0.1\nv_sample = \"mean\"")
+        .unwrap()
+        .weights;
+    assert_eq!(w.v_sample, wingfarm::objective::SpeedSample::Mean);
     let f = raven_with("time_constant = 0.01", "time_constant = \"fast\"").unwrap_err();
     assert!(f.key.starts_with("aero.feathers[0]"), "{f}");
     let f = raven_with("[wingbeat]", "[wingbeat]\nwingspan = 1").unwrap_err();

@@ -512,3 +512,78 @@ fn one_wingbeat_end_to_end() {
     assert!(t64.u > 0.0, "forearm torques in the upstroke");
     assert_eq!(t64.b, 0.0);
 }
+
+/// E_v with [`SpeedSample::Mean`] against the paper's end sample: a trunk on a straight path whose
+/// speed swings, s(t) = s0 + (V − d) t + (A T / 2π) sin(2π t / T) over one wingbeat of T, so its
+/// speed is V − d + A cos(2π t / T) and its mean over the wingbeat V − d. With A = d it ends at
+/// exactly the desired V: the end sample sees no error, the mean sees d². On the exactly
+/// followed level turn both vanish.
+#[test]
+fn the_mean_speed_sample_sees_through_the_wingbeat_swing() {
+    use wingfarm::objective::SpeedSample;
+    let pts = [Vector3::new(0.0, 0.0, 1.0), Vector3::new(60.0, 20.0, 11.0)];
+    let (v, d, period, s0) = (12.0, 0.4, 0.3, 3.0);
+    let path = Path::natural_spline(&pts, &[v, v]).unwrap();
+    let state = |t: f64| {
+        let w = 2.0 * PI / period;
+        let s = s0 + (v - d) * t + d / w * (w * t).sin();
+        TrunkState {
+            pos: path.position(s),
+            vel: path.tangent(s) * (v - d + d * (w * t).cos()),
+            rot: UnitQuaternion::identity(),
+        }
+    };
+    let n = 300;
+    let mut acc = ObjectiveAccumulator::new();
+    for _ in 0..n {
+        acc.update(period / n as f64, &Vector3::zeros(), [0.0, 0.0], false, &[]);
+    }
+    let (a, b) = (state(0.0), state(period));
+    let e_v = |sample: SpeedSample| {
+        let w = Weights {
+            v_sample: sample,
+            ..Weights::eagle()
+        };
+        let ctx = FinalizeContext {
+            path: &path,
+            hint: Some(s0 + v * period),
+            mass: 3.7,
+            gravity: G,
+            wind: Vector3::zeros(),
+            weights: &w,
+        };
+        acc.finalize(&ctx, &a, &b).terms.v
+    };
+    assert!(
+        e_v(SpeedSample::End) < 1e-20,
+        "end sample: {}",
+        e_v(SpeedSample::End)
+    );
+    let mean = e_v(SpeedSample::Mean);
+    assert!(
+        (mean - d * d).abs() < 1e-9,
+        "mean sample: {mean}, expected {}",
+        d * d
+    );
+
+    // The level turn of `terms_vanish_on_an_exactly_followed_path`, flown exactly: the mean
+    // velocity is the arc's chord over its time, which is the desired mean.
+    let pts = circle_points(15.0, 0.0, 1.5 * PI, 121);
+    let path = Path::natural_spline(&pts, &vec![9.0; 121]).unwrap();
+    let s0 = 15.0 * 1.5;
+    let (acc, a, b) = follow(&path, s0, 9.0, 0.001, 500, 0.0);
+    let w = Weights {
+        v_sample: SpeedSample::Mean,
+        ..Weights::eagle()
+    };
+    let ctx = FinalizeContext {
+        path: &path,
+        hint: Some(s0 + 4.5),
+        mass: 3.7,
+        gravity: G,
+        wind: Vector3::zeros(),
+        weights: &w,
+    };
+    let t = acc.finalize(&ctx, &a, &b).terms;
+    assert!(t.v < 1e-12, "level turn, mean sample: E_v = {}", t.v);
+}

@@ -15,5 +15,6 @@ pub use merge::{Merge, MergeConfig, merging_path};
 pub use orientation::{desired_acceleration, desired_orientation, rotation_angle};
 pub use path::{Cubic, Path, PathError};
 pub use terms::{
-    Evaluation, FinalizeContext, ObjectiveAccumulator, ObjectiveTerms, TrunkState, Weights,
+    Evaluation, FinalizeContext, ObjectiveAccumulator, ObjectiveTerms, SpeedSample, TrunkState,
+    Weights,
 };

@@ -42,6 +42,31 @@ pub struct Weights {
     pub g_omega: f64,
     /// g_u: share of the integral in E_u (default 0.1).
     pub g_u: f64,
+    /// How E_v samples the trunk's velocity (default: the paper's, at t1).
+    #[serde(skip_serializing_if = "SpeedSample::is_end")]
+    pub v_sample: SpeedSample,
+}
+
+/// How E_v samples the trunk's velocity.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedSample {
+    /// The paper's: E_v = |q̇_p(t1) − v(s1)|², the velocity at the wingbeat's last instant.
+    #[default]
+    End,
+    /// Over the wingbeat: E_v = |v̄ − v̄_des|² with v̄ = (q_p(t1) − q_p(t0)) / (t1 − t0), the
+    /// trunk's mean velocity, and v̄_des = (p(s1) − p(s0)) / ∫_{s0}^{s1} ds / |v(s)|, the mean
+    /// velocity of a bird that flies the path from s0 (closest to q_p(t0)) to s1 at its desired
+    /// speed. Within a wingbeat the trunk's speed swings by ±0.5 m/s (the eagle's cruise), and
+    /// the end sample lets a wingbeat time that swing instead of keeping its speed
+    /// (docs/validation.md section 5).
+    Mean,
+}
+
+impl SpeedSample {
+    fn is_end(&self) -> bool {
+        *self == SpeedSample::End
+    }
 }
 
 impl Default for Weights {
@@ -63,6 +88,7 @@ impl Weights {
             b: 100.0,
             g_omega: 0.5,
             g_u: 0.1,
+            v_sample: SpeedSample::End,
         }
     }
 
@@ -256,7 +282,14 @@ impl<T: Real> ObjectiveAccumulator<T> {
         let dt = f(self.elapsed);
         let s1 = path.closest_s(&end.pos, ctx.hint);
         let e_p = (end.pos - path.position(s1)).norm_squared();
-        let e_v = (end.vel - path.velocity(s1)).norm_squared();
+        let e_v = match ctx.weights.v_sample {
+            SpeedSample::End => (end.vel - path.velocity(s1)).norm_squared(),
+            SpeedSample::Mean => {
+                let mean = (end.pos - start.pos) / dt;
+                (mean - mean_desired_velocity(path, path.closest_s(&start.pos, None), s1, s1))
+                    .norm_squared()
+            }
+        };
         let desired = desired_orientation_on_path(
             path,
             s1,
@@ -295,6 +328,27 @@ impl<T: Real> ObjectiveAccumulator<T> {
             desired,
         }
     }
+}
+
+/// v̄_des of [`SpeedSample::Mean`]: (p(s1) − p(s0)) / T, T = ∫_{s0}^{s1} ds / |v(s)| by Simpson's
+/// rule on 16 intervals; v(`at`) where the arc is too short to have a mean (s1 − s0 < 1 mm).
+fn mean_desired_velocity(path: &Path, s0: f64, s1: f64, at: f64) -> Vector3<f64> {
+    const INTERVALS: usize = 16;
+    if s1 - s0 < 1e-3 {
+        return path.velocity(at);
+    }
+    let h = (s1 - s0) / INTERVALS as f64;
+    let slowness = |k: usize| 1.0 / path.velocity(s0 + h * k as f64).norm().max(1e-9);
+    let weight = |k: usize| match k {
+        0 | INTERVALS => 1.0,
+        k if k % 2 == 1 => 4.0,
+        _ => 2.0,
+    };
+    let time = h / 3.0
+        * (0..=INTERVALS)
+            .map(|k| weight(k) * slowness(k))
+            .sum::<f64>();
+    (path.position(s1) - path.position(s0)) / time
 }
 
 /// What [`ObjectiveAccumulator::finalize`] needs besides the accumulated values.

@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Why the eagle's cruise loses speed with the paper's speed weight (docs/validation.md section 5,
+# issue 13 item 3): eagle_quick flown on the CPU backend (f64, deterministic) with copies of the
+# bird file and the scene that differ in one thing each, then each wingbeat's end speed, duration,
+# verified E and stop reason from wingbeats.json.
+#
+#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 15 min
+#
+# Variants (default: all):
+#   files     the bird file as shipped (w_v = 100 = 10 × Table 2), the scene's stop rules
+#   paper     w_v = 10 (Table 2), the scene's stop rules
+#   full      w_v = 10, no stop rule: every wingbeat spends its 640 evaluations
+#   x4        w_v = 10, no stop rule, 2 560 evaluations per wingbeat
+#   short     w_v = 10, the scene's stop rules, wingbeats of 0.25–0.30 s (the bird file: 0.25–0.5)
+#   mean      w_v = 10, the scene's stop rules, E_v on the wingbeat's mean velocity (v_sample = "mean")
+#   files_mean  w_v = 100, the scene's stop rules, v_sample = "mean"
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+bin="$PWD/target/release/wingfarm"
+[ -x "$bin" ] || { echo "error: benches/speed_weight.sh: no $bin (cargo build --release)" >&2; exit 2; }
+out="${1:-target/speed_weight}"
+shift || true
+variants=("$@")
+((${#variants[@]})) || variants=(files paper full x4 short mean files_mean)
+mkdir -p "$out/birds" "$out/flights"
+bird=scenes/birds/eagle.toml
+scene=scenes/flights/eagle_quick.toml
+grep -q '^v = 100.0$' "$bird" || { echo "error: $bird: expected its speed weight line 'v = 100.0'" >&2; exit 2; }
+grep -q '^duration_max = 0.5$' "$bird" || { echo "error: $bird: expected 'duration_max = 0.5'" >&2; exit 2; }
+cp "$bird" "$out/birds/files.toml"
+sed 's/^v = 100.0$/v = 10.0/' "$bird" > "$out/birds/paper.toml"
+sed 's/^duration_max = 0.5$/duration_max = 0.3/' "$out/birds/paper.toml" > "$out/birds/short.toml"
+grep -q '^g_u = 0.1$' "$bird" || { echo "error: $bird: expected its weights line 'g_u = 0.1'" >&2; exit 2; }
+sed 's/^g_u = 0.1$/g_u = 0.1\nv_sample = "mean"/' "$out/birds/paper.toml" > "$out/birds/mean.toml"
+sed 's/^g_u = 0.1$/g_u = 0.1\nv_sample = "mean"/' "$bird" > "$out/birds/files_mean.toml"
+# A flight scene: eagle_quick with another bird file and, optionally, another [optimize.population].
+flight() { # name bird [max_evaluations]
+    local f="$out/flights/$1.toml"
+    if [ $# -ge 3 ]; then
+        sed -e "s#^bird = .*#bird = \"../birds/$2.toml\"#" -e '/^\[optimize.population\]/,$d' "$scene" > "$f"
+        printf '[optimize.population]\npopulation = 16\nmax_evaluations = %s\n' "$3" >> "$f"
+    else
+        sed "s#^bird = .*#bird = \"../birds/$2.toml\"#" "$scene" > "$f"
+    fi
+}
+flight files files
+flight paper paper
+flight full paper 640
+flight x4 paper 2560
+flight short short
+flight mean mean
+flight files_mean files_mean
+for v in "${variants[@]}"; do
+    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean)" >&2; exit 2; }
+    rm -rf "$out/$v"
+    start=$(date +%s)
+    "$bin" fly "$out/flights/$v.toml" --backend cpu --out "$out/$v" > "$out/$v.log" 2>&1
+    python3 - "$out/$v/wingbeats.json" "$v" "$(($(date +%s) - start))" <<'PY'
+import csv, json, math, os, sys
+d = json.load(open(sys.argv[1]))
+w = d["wingbeats"]
+speed = [math.hypot(*b["verified"]["end_velocity"][:2]) for b in w]
+# The trunk's horizontal speed over each wingbeat, from the flight's trajectory (flight.csv).
+rows = [(float(r["t"]), math.hypot(float(r["vx"]), float(r["vy"])))
+        for r in csv.DictReader(open(os.path.join(os.path.dirname(sys.argv[1]), "flight.csv")))]
+within = [[v for t, v in rows if b["t_start"] <= t <= b["t_end"]] for b in w]
+s = d["summary"]
+print(f"{sys.argv[2]}: {s['wingbeats']} wingbeats, {s['evaluations']} evaluations, {sys.argv[3]} s; "
+      f"off the path {s['path_deviation']['mean_m']:.2f} / {s['path_deviation']['max_m']:.2f} m, "
+      f"mean verified E {s['verified_energy_mean']:.1f}")
+print("  end speed, m/s: " + ", ".join(f"{x:.2f}" for x in speed))
+print("  mean speed, m/s (min–max): " + ", ".join(f"{sum(x) / len(x):.2f} ({min(x):.2f}–{max(x):.2f})" for x in within))
+print("  duration, s:    " + ", ".join(f"{b['t_end'] - b['t_start']:.3f}" for b in w))
+print("  verified E:     " + ", ".join(f"{b['verified']['energy']:.1f}" for b in w))
+print("  E_v (raw):      " + ", ".join(f"{b['verified']['terms']['v']:.3f}" for b in w))
+print("  stopped:        " + ", ".join(b["stopped"] for b in w))
+PY
+done
