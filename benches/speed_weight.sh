@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Why the eagle's cruise loses speed with the paper's speed weight (docs/validation.md section 5,
 # issue 13 item 3): eagle_quick flown on the CPU backend (f64, deterministic) with copies of the
-# bird file and the scene that differ in one thing each, then each wingbeat's end speed, duration,
-# verified E and stop reason from wingbeats.json.
+# bird file and the scene that differ in one thing each, then each wingbeat's end speed, mean
+# speed, duration, verified E and stop reason from wingbeats.json and flight.csv.
 #
-#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 15 min
+#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 35 min
 #
 # Variants (default: all):
 #   files     the bird file as shipped (w_v = 100 = 10 × Table 2), the scene's stop rules
@@ -14,6 +14,9 @@
 #   short     w_v = 10, the scene's stop rules, wingbeats of 0.25–0.30 s (the bird file: 0.25–0.5)
 #   mean      w_v = 10, the scene's stop rules, E_v on the wingbeat's mean velocity (v_sample = "mean")
 #   files_mean  w_v = 100, the scene's stop rules, v_sample = "mean"
+#   speeds    not a flight: the first wingbeat of eagle_cruise.toml at w_v = 10 started at (and
+#             asked for) V = 9 … 15 m/s, `optimize --budget 1000`, seeds 1–3: its speed change,
+#             end vertical speed and verified E (≈ 10 min)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bin="$PWD/target/release/wingfarm"
@@ -21,7 +24,7 @@ bin="$PWD/target/release/wingfarm"
 out="${1:-target/speed_weight}"
 shift || true
 variants=("$@")
-((${#variants[@]})) || variants=(files paper full x4 short mean files_mean)
+((${#variants[@]})) || variants=(files paper full x4 short mean files_mean speeds)
 mkdir -p "$out/birds" "$out/flights"
 bird=scenes/birds/eagle.toml
 scene=scenes/flights/eagle_quick.toml
@@ -50,8 +53,34 @@ flight x4 paper 2560
 flight short short
 flight mean mean
 flight files_mean files_mean
+cruise=scenes/flights/eagle_cruise.toml
+grep -q '^velocity = \[12.0, 0.0, 0.0\]' "$cruise" && grep -q '^speeds = \[12.0, 12.0, 12.0\]' "$cruise" ||
+    { echo "error: $cruise: expected its 12 m/s start velocity and path speeds" >&2; exit 2; }
+for speed in 9 10 11 12 13 14 15; do
+    sed -e "s/^velocity = \[12.0, 0.0, 0.0\]/velocity = [$speed.0, 0.0, 0.0]/" \
+        -e "s/^speeds = \[12.0, 12.0, 12.0\]/speeds = [$speed.0, $speed.0, $speed.0]/" \
+        -e 's#^bird = .*#bird = "../birds/paper.toml"#' "$cruise" > "$out/flights/cruise_$speed.toml"
+done
 for v in "${variants[@]}"; do
-    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean)" >&2; exit 2; }
+    if [ "$v" = speeds ]; then
+        for seed in 1 2 3; do
+            for speed in 9 10 11 12 13 14 15; do
+                "$bin" optimize "$out/flights/cruise_$speed.toml" --backend cpu --population 16 \
+                    --budget 1000 --seed "$seed" --json > "$out/cruise_${speed}_$seed.json"
+                python3 - "$out/cruise_${speed}_$seed.json" "$speed" "$seed" <<'PY'
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+v = d["verified"]
+u = v["end_velocity"]
+print(f"speeds: V = {sys.argv[2]} m/s, seed {sys.argv[3]}: speed change "
+      f"{math.hypot(u[0], u[1]) - float(sys.argv[2]):+.3f} m/s, end vertical speed {u[2]:+.3f} m/s, "
+      f"verified E {v['energy']:.2f}")
+PY
+            done
+        done
+        continue
+    fi
+    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean speeds)" >&2; exit 2; }
     rm -rf "$out/$v"
     start=$(date +%s)
     "$bin" fly "$out/flights/$v.toml" --backend cpu --out "$out/$v" > "$out/$v.log" 2>&1
