@@ -57,8 +57,8 @@ pub enum SpeedSample {
     /// Over the wingbeat: E_v = |v̄ − v̄_des|² with v̄ = (q_p(t1) − q_p(t0)) / (t1 − t0), the
     /// trunk's mean velocity, and v̄_des = (p(s1) − p(s0)) / ∫_{s0}^{s1} ds / |v(s)|, the mean
     /// velocity of a bird that flies the path from s0 (closest to q_p(t0)) to s1 at its desired
-    /// speed. Within a wingbeat the trunk's speed swings by ±0.5 m/s (the eagle's cruise), and
-    /// the end sample lets a wingbeat time that swing instead of keeping its speed
+    /// speed. Within a wingbeat the trunk's speed swings by 0.2–1.0 m/s (the eagle's quick
+    /// cruise), and the end sample lets a wingbeat time that swing instead of keeping its speed
     /// (docs/validation.md section 5).
     Mean,
 }
@@ -286,7 +286,7 @@ impl<T: Real> ObjectiveAccumulator<T> {
             SpeedSample::End => (end.vel - path.velocity(s1)).norm_squared(),
             SpeedSample::Mean => {
                 let mean = (end.pos - start.pos) / dt;
-                (mean - mean_desired_velocity(path, path.closest_s(&start.pos, None), s1, s1))
+                (mean - mean_desired_velocity(path, path.closest_s(&start.pos, None), s1))
                     .norm_squared()
             }
         };
@@ -331,11 +331,11 @@ impl<T: Real> ObjectiveAccumulator<T> {
 }
 
 /// v̄_des of [`SpeedSample::Mean`]: (p(s1) − p(s0)) / T, T = ∫_{s0}^{s1} ds / |v(s)| by Simpson's
-/// rule on 16 intervals; v(`at`) where the arc is too short to have a mean (s1 − s0 < 1 mm).
-fn mean_desired_velocity(path: &Path, s0: f64, s1: f64, at: f64) -> Vector3<f64> {
+/// rule on 16 intervals; v(s1) where the arc is too short to have a mean (s1 − s0 < 1 mm).
+fn mean_desired_velocity(path: &Path, s0: f64, s1: f64) -> Vector3<f64> {
     const INTERVALS: usize = 16;
     if s1 - s0 < 1e-3 {
-        return path.velocity(at);
+        return path.velocity(s1);
     }
     let h = (s1 - s0) / INTERVALS as f64;
     let slowness = |k: usize| 1.0 / path.velocity(s0 + h * k as f64).norm().max(1e-9);
