@@ -4,7 +4,7 @@
 # bird file and the scene that differ in one thing each, then each wingbeat's end speed, mean
 # speed, duration, verified E and stop reason from wingbeats.json and flight.csv.
 #
-#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 45 min
+#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 50 min
 #
 # Variants (default: all):
 #   files     the bird file as shipped (w_v = 100 = 10 × Table 2), the scene's stop rules
@@ -15,6 +15,7 @@
 #   mean      w_v = 10, the scene's stop rules, E_v on the wingbeat's mean velocity (v_sample = "mean")
 #   files_mean  w_v = 100, the scene's stop rules, v_sample = "mean"
 #   files_x4  w_v = 100, no stop rule, 2 560 evaluations per wingbeat
+#   files_mean_x4  w_v = 100, v_sample = "mean", no stop rule, 2 560 evaluations per wingbeat
 #   speeds    not a flight: the first wingbeat of eagle_cruise.toml at w_v = 10 started at (and
 #             asked for) V = 9 … 15 m/s, `optimize --budget 1000`, seeds 1–3: its speed change,
 #             end vertical speed and verified E (≈ 10 min)
@@ -25,7 +26,7 @@ bin="$PWD/target/release/wingfarm"
 out="${1:-target/speed_weight}"
 shift || true
 variants=("$@")
-((${#variants[@]})) || variants=(files paper full x4 short mean files_mean files_x4 speeds)
+((${#variants[@]})) || variants=(files paper full x4 short mean files_mean files_x4 files_mean_x4 speeds)
 mkdir -p "$out/birds" "$out/flights"
 bird=scenes/birds/eagle.toml
 scene=scenes/flights/eagle_quick.toml
@@ -52,6 +53,7 @@ flight paper paper
 flight full paper 640
 flight x4 paper 2560
 flight files_x4 files 2560
+flight files_mean_x4 files_mean 2560
 flight short short
 flight mean mean
 flight files_mean files_mean
@@ -82,7 +84,7 @@ PY
         done
         continue
     fi
-    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean files_x4 speeds)" >&2; exit 2; }
+    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean files_x4 files_mean_x4 speeds)" >&2; exit 2; }
     rm -rf "$out/$v"
     start=$(date +%s)
     "$bin" fly "$out/flights/$v.toml" --backend cpu --out "$out/$v" > "$out/$v.log" 2>&1
