@@ -4,18 +4,20 @@
 # bird file and the scene that differ in one thing each, then each wingbeat's end speed, mean
 # speed, duration, verified E and stop reason from wingbeats.json and flight.csv.
 #
-#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 50 min
+#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 55 min
 #
 # Variants (default: all):
 #   files     the bird file as shipped (w_v = 100 = 10 × Table 2), the scene's stop rules
 #   paper     w_v = 10 (Table 2), the scene's stop rules
-#   full      w_v = 10, no stop rule: every wingbeat spends its 640 evaluations
-#   x4        w_v = 10, no stop rule, 2 560 evaluations per wingbeat
+#   full      w_v = 10, the default stop rule only (30 generations without improvement; the
+#             scene's: 8, or converged), which no wingbeat reaches: each spends its 640
+#   x4        w_v = 10, the default stop rule, 2 560 evaluations per wingbeat
 #   short     w_v = 10, the scene's stop rules, wingbeats of 0.25–0.30 s (the bird file: 0.25–0.5)
 #   mean      w_v = 10, the scene's stop rules, E_v on the wingbeat's mean velocity (v_sample = "mean")
 #   files_mean  w_v = 100, the scene's stop rules, v_sample = "mean"
-#   files_x4  w_v = 100, no stop rule, 2 560 evaluations per wingbeat
-#   files_mean_x4  w_v = 100, v_sample = "mean", no stop rule, 2 560 evaluations per wingbeat
+#   files_x4  w_v = 100, the default stop rule, 2 560 evaluations per wingbeat
+#   files_mean_x4  w_v = 100, v_sample = "mean", the default stop rule, 2 560 per wingbeat
+#   mean_x4   w_v = 10, v_sample = "mean", the default stop rule, 2 560 per wingbeat
 #   speeds    not a flight: the first wingbeat of eagle_cruise.toml at w_v = 10 started at (and
 #             asked for) V = 9 … 15 m/s, `optimize --budget 1000`, seeds 1–3: its speed change,
 #             end vertical speed and verified E (≈ 10 min)
@@ -26,7 +28,7 @@ bin="$PWD/target/release/wingfarm"
 out="${1:-target/speed_weight}"
 shift || true
 variants=("$@")
-((${#variants[@]})) || variants=(files paper full x4 short mean files_mean files_x4 files_mean_x4 speeds)
+((${#variants[@]})) || variants=(files paper full x4 short mean files_mean files_x4 files_mean_x4 mean_x4 speeds)
 mkdir -p "$out/birds" "$out/flights"
 bird=scenes/birds/eagle.toml
 scene=scenes/flights/eagle_quick.toml
@@ -38,7 +40,8 @@ sed 's/^duration_max = 0.5$/duration_max = 0.3/' "$out/birds/paper.toml" > "$out
 grep -q '^g_u = 0.1$' "$bird" || { echo "error: $bird: expected its weights line 'g_u = 0.1'" >&2; exit 2; }
 sed 's/^g_u = 0.1$/g_u = 0.1\nv_sample = "mean"/' "$out/birds/paper.toml" > "$out/birds/mean.toml"
 sed 's/^g_u = 0.1$/g_u = 0.1\nv_sample = "mean"/' "$bird" > "$out/birds/files_mean.toml"
-# A flight scene: eagle_quick with another bird file and, optionally, another [optimize.population].
+# A flight scene: eagle_quick with another bird file and, optionally, its [optimize.population]
+# replaced by one with only the population and the budget (so the default stop rule).
 flight() { # name bird [max_evaluations]
     local f="$out/flights/$1.toml"
     if [ $# -ge 3 ]; then
@@ -54,6 +57,7 @@ flight full paper 640
 flight x4 paper 2560
 flight files_x4 files 2560
 flight files_mean_x4 files_mean 2560
+flight mean_x4 mean 2560
 flight short short
 flight mean mean
 flight files_mean files_mean
@@ -84,7 +88,7 @@ PY
         done
         continue
     fi
-    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean files_x4 files_mean_x4 speeds)" >&2; exit 2; }
+    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean files_x4 files_mean_x4 mean_x4 speeds)" >&2; exit 2; }
     rm -rf "$out/$v"
     start=$(date +%s)
     "$bin" fly "$out/flights/$v.toml" --backend cpu --out "$out/$v" > "$out/$v.log" 2>&1
