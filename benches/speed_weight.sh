@@ -4,7 +4,7 @@
 # bird file and the scene that differ in one thing each, then each wingbeat's end speed, mean
 # speed, duration, verified E and stop reason from wingbeats.json and flight.csv.
 #
-#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 55 min
+#   bash benches/speed_weight.sh [OUT] [VARIANT...]   # needs target/release/wingfarm; ≈ 70 min
 #
 # Variants (default: all):
 #   files     the bird file as shipped (w_v = 100 = 10 × Table 2), the scene's stop rules
@@ -18,6 +18,8 @@
 #   files_x4  w_v = 100, the default stop rule, 2 560 evaluations per wingbeat
 #   files_mean_x4  w_v = 100, v_sample = "mean", the default stop rule, 2 560 per wingbeat
 #   mean_x4   w_v = 10, v_sample = "mean", the default stop rule, 2 560 per wingbeat
+#   eagle_flight, eagle_flight_mean  the full flight (scenes/flights/eagle_flight.toml, its own
+#             optimizer settings) with the bird file, and with it at v_sample = "mean" (≈ 8 min each)
 #   speeds    not a flight: the first wingbeat of eagle_cruise.toml at w_v = 10 started at (and
 #             asked for) V = 9 … 15 m/s, `optimize --budget 1000`, seeds 1–3: its speed change,
 #             end vertical speed and verified E (≈ 10 min)
@@ -28,7 +30,7 @@ bin="$PWD/target/release/wingfarm"
 out="${1:-target/speed_weight}"
 shift || true
 variants=("$@")
-((${#variants[@]})) || variants=(files paper full x4 short mean files_mean files_x4 files_mean_x4 mean_x4 speeds)
+((${#variants[@]})) || variants=(files paper full x4 short mean files_mean files_x4 files_mean_x4 mean_x4 eagle_flight eagle_flight_mean speeds)
 mkdir -p "$out/birds" "$out/flights"
 bird=scenes/birds/eagle.toml
 scene=scenes/flights/eagle_quick.toml
@@ -52,6 +54,8 @@ flight() { # name bird [max_evaluations]
     fi
 }
 flight files files
+sed 's#^bird = .*#bird = "../birds/files.toml"#' scenes/flights/eagle_flight.toml > "$out/flights/eagle_flight.toml"
+sed 's#^bird = .*#bird = "../birds/files_mean.toml"#' scenes/flights/eagle_flight.toml > "$out/flights/eagle_flight_mean.toml"
 flight paper paper
 flight full paper 640
 flight x4 paper 2560
@@ -88,10 +92,15 @@ PY
         done
         continue
     fi
-    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean files_x4 files_mean_x4 mean_x4 speeds)" >&2; exit 2; }
+    [ -f "$out/flights/$v.toml" ] || { echo "error: unknown variant '$v' (files paper full x4 short mean files_mean files_x4 files_mean_x4 mean_x4 eagle_flight eagle_flight_mean speeds)" >&2; exit 2; }
     rm -rf "$out/$v"
     start=$(date +%s)
-    "$bin" fly "$out/flights/$v.toml" --backend cpu --out "$out/$v" > "$out/$v.log" 2>&1
+    # A flight that cannot follow its path ends early with a non-zero status; its wingbeats are
+    # still summarised.
+    status=0
+    "$bin" fly "$out/flights/$v.toml" --backend cpu --out "$out/$v" > "$out/$v.log" 2>&1 || status=$?
+    [ -f "$out/$v/wingbeats.json" ] || { echo "error: $v: fly failed (status $status), see $out/$v.log" >&2; exit 1; }
+    ((status == 0)) || echo "$v: fly ended with status $status: $(tail -1 "$out/$v.log")"
     python3 - "$out/$v/wingbeats.json" "$v" "$(($(date +%s) - start))" <<'PY'
 import csv, json, math, os, sys
 d = json.load(open(sys.argv[1]))
