@@ -368,6 +368,32 @@ impl Path {
         }
     }
 
+    /// Time to fly from s = `a` to `b` (a ≤ b) at the desired speed, T = ∫_a^b ds / speed(s), s:
+    /// exact for the speed profile, linear between knots (each piece's length over the
+    /// logarithmic mean of its end speeds); speeds are floored at 1 nm/s.
+    pub fn travel_time(&self, a: f64, b: f64) -> f64 {
+        let inner = self
+            .speed_knots
+            .iter()
+            .map(|k| k.0)
+            .filter(|&s| a < s && s < b);
+        let ends: Vec<f64> = std::iter::once(a)
+            .chain(inner)
+            .chain(std::iter::once(b))
+            .collect();
+        ends.windows(2)
+            .map(|w| {
+                let (va, vb) = (self.speed(w[0]).max(1e-9), self.speed(w[1]).max(1e-9));
+                let mean = if (vb - va).abs() <= 1e-9 * va.max(vb) {
+                    0.5 * (va + vb)
+                } else {
+                    (vb - va) / (vb / va).ln()
+                };
+                (w[1] - w[0]) / mean
+            })
+            .sum()
+    }
+
     /// Desired velocity v(s) = speed(s)·tangent(s), m/s.
     pub fn velocity(&self, s: f64) -> Vector3<f64> {
         self.tangent(s) * self.speed(s)
@@ -437,6 +463,20 @@ mod tests {
             })
             .collect();
         Path::natural_spline(&pts, &[1.0; 7]).unwrap()
+    }
+
+    #[test]
+    fn travel_time_over_a_linear_speed_profile() {
+        // speed 10 → 14 m/s over s ∈ [0, 20], then 14: T(a, b) = ∫ ds / v(s) in closed form.
+        let pts = [Vector3::zeros(), Vector3::new(40.0, 0.0, 0.0)];
+        let mut path = Path::natural_spline(&pts, &[10.0, 10.0]).unwrap();
+        path.set_speed_knots(vec![(0.0, 10.0), (20.0, 14.0)]);
+        let exact = 20.0 * (14.0f64 / 10.0).ln() / 4.0 + 10.0 / 14.0;
+        assert!((path.travel_time(0.0, 30.0) - exact).abs() < 1e-12 * exact);
+        // s ∈ [5, 15]: v from 11 to 13
+        let part = 10.0 * (13.0f64 / 11.0).ln() / 2.0;
+        assert!((path.travel_time(5.0, 15.0) - part).abs() < 1e-12 * part);
+        assert!((path.travel_time(25.0, 32.0) - 0.5).abs() < 1e-12);
     }
 
     #[test]

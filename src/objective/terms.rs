@@ -330,25 +330,13 @@ impl<T: Real> ObjectiveAccumulator<T> {
     }
 }
 
-/// v̄_des of [`SpeedSample::Mean`]: (p(s1) − p(s0)) / T, T = ∫_{s0}^{s1} ds / |v(s)| by Simpson's
-/// rule on 16 intervals; v(s1) where the arc is too short to have a mean (s1 − s0 < 1 mm).
+/// v̄_des of [`SpeedSample::Mean`]: (p(s1) − p(s0)) / T with T = [`Path::travel_time`] from s0
+/// to s1; v(s1) where the arc is too short to have a mean (s1 − s0 < 1 mm).
 fn mean_desired_velocity(path: &Path, s0: f64, s1: f64) -> Vector3<f64> {
-    const INTERVALS: usize = 16;
     if s1 - s0 < 1e-3 {
         return path.velocity(s1);
     }
-    let h = (s1 - s0) / INTERVALS as f64;
-    let slowness = |k: usize| 1.0 / path.velocity(s0 + h * k as f64).norm().max(1e-9);
-    let weight = |k: usize| match k {
-        0 | INTERVALS => 1.0,
-        k if k % 2 == 1 => 4.0,
-        _ => 2.0,
-    };
-    let time = h / 3.0
-        * (0..=INTERVALS)
-            .map(|k| weight(k) * slowness(k))
-            .sum::<f64>();
-    (path.position(s1) - path.position(s0)) / time
+    (path.position(s1) - path.position(s0)) / path.travel_time(s0, s1)
 }
 
 /// What [`ObjectiveAccumulator::finalize`] needs besides the accumulated values.
