@@ -275,6 +275,52 @@ fn a_database_builds_resumes_after_kill_and_flies_a_path() {
     let dvy = vy(&log, 2) - vy(&plain, 2);
     assert!(dvy > 0.5 && dvy < 2.0, "pushed {dvy} m/s sideways");
     assert!(fly.join("flight.csv").is_file());
+    // Refined (`--refine`): each wingbeat optimized from the controller's decision, which its
+    // record keeps.
+    let refined = dir.join("refined");
+    run_ok(&[
+        "fly",
+        s(&quick),
+        "--controller",
+        s(&full),
+        "--refine",
+        "--backend",
+        "cpu",
+        "--budget",
+        "16",
+        "--max-wingbeats",
+        "2",
+        "--out",
+        s(&refined),
+    ]);
+    let refined: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(refined.join("wingbeats.json")).unwrap()).unwrap();
+    let beats = refined["wingbeats"].as_array().unwrap();
+    assert_eq!(beats.len(), 2);
+    let mut evaluations = 0;
+    for b in beats {
+        assert_eq!(b["controller"]["refined"], true);
+        assert!(b["verdict"] == "verified" || b["verdict"] == "gap_exceeded");
+        let n = b["evaluations"].as_u64().unwrap();
+        assert!(
+            n > 16,
+            "{n} evaluations: the budget, the start and the re-scored best"
+        );
+        evaluations += n;
+    }
+    assert_eq!(beats[0]["controller"]["settle"], true);
+    assert_eq!(
+        beats[1]["controller"]["neighbours"]
+            .as_array()
+            .unwrap()
+            .len(),
+        4
+    );
+    assert_eq!(refined["summary"]["evaluations"], evaluations);
+    refused(
+        &["fly", s(&quick), "--refine", "--out", s(&dir.join("x"))],
+        "--controller",
+    );
     assert_eq!(
         digest(&full),
         before,

@@ -44,6 +44,11 @@ pub struct Args {
     /// wingbeat is interpolated from the nearest entries and simulated once on the f64 reference.
     #[arg(long, value_name = "DB.sqlite")]
     pub controller: Option<PathBuf>,
+    /// With --controller: optimize each wingbeat (the scene's or --budget's evaluations, on
+    /// --backend) starting from the controller's interpolated parameters instead of the previous
+    /// wingbeat's (a carried proposal is re-centred there).
+    #[arg(long, requires = "controller")]
+    pub refine: bool,
     #[command(flatten)]
     pub interp: super::db::InterpArgs,
     /// A velocity impulse on the trunk, T:VX,VY,VZ (s; m/s, world), applied at the start of the
@@ -233,19 +238,29 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut controller = db.as_ref().map(|db| {
         wingfarm::db::DbController::new(db, &flight, args.interp.k, args.interp.interpolation)
     });
-    // A controlled flight scores nothing on a backend: no GPU is set up for it.
+    // A controlled flight scores nothing on a backend (no GPU is set up for it) unless it
+    // refines the controller's decisions.
     let mut evaluator = match &controller {
-        Some(_) => wingfarm::farm::BatchEvaluator::cpu(wingfarm::farm::evaluator::Precision::F64),
-        None => args.synth.evaluator()?,
+        Some(_) if !args.refine => {
+            wingfarm::farm::BatchEvaluator::cpu(wingfarm::farm::evaluator::Precision::F64)
+        }
+        _ => args.synth.evaluator()?,
     };
     let backend = match (&args.controller, &controller) {
-        (Some(path), Some(c)) => format!(
-            "controller {} (k = {}, {:?})",
-            path.display(),
-            c.k,
-            c.interpolation
-        )
-        .to_lowercase(),
+        (Some(path), Some(c)) => {
+            let decides = format!(
+                "controller {} (k = {}, {:?})",
+                path.display(),
+                c.k,
+                c.interpolation
+            )
+            .to_lowercase();
+            if args.refine {
+                format!("{decides} refined on {}", backend_kind(&evaluator))
+            } else {
+                decides
+            }
+        }
         _ => backend_kind(&evaluator),
     };
     let digest = scene_digest(&flight)
@@ -281,7 +296,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         "flying {} ({}) on {}, seed {}, path {:.1} m",
         flight.file.display(),
         flight.flyer.model.name,
-        if controller.is_some() {
+        if controller.is_some() && !args.refine {
             backend.clone()
         } else {
             evaluator.describe()
@@ -304,6 +319,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     synth.controller = controller
         .as_mut()
         .map(|c| c as &mut dyn wingfarm::synth::Controller);
+    synth.refine = args.refine;
     synth.pushes = args.push.clone();
     let end = synth.fly(&mut progress, args.max_wingbeats, &mut output);
     output.progress.clear();
@@ -336,19 +352,50 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     match end {
         FlightEnd::Complete => super::emit(&format!("flight complete: {done}\n")),
         FlightEnd::MaxWingbeats => super::emit(&format!(
-            "stopped at --max-wingbeats: {done}\ncontinue with: wingfarm fly {} --resume {}\n",
-            flight.file.display(),
-            dir.display()
+            "stopped at --max-wingbeats: {done}\ncontinue with: {}\n",
+            resume_command(std::env::args().skip(1), &dir)
         )),
         FlightEnd::CannotFollow { message } => Err(CliError::Other(anyhow::anyhow!(
             "{message}\npartial flight: {done}"
         ))),
         FlightEnd::Interrupted => Err(CliError::Interrupted(format!(
-            "interrupted: {done}\ncontinue with: wingfarm fly {} --resume {}",
-            flight.file.display(),
-            dir.display()
+            "interrupted: {done}\ncontinue with: {}",
+            resume_command(std::env::args().skip(1), &dir)
         ))),
     }
+}
+
+/// The command that continues this run: its own arguments (`args`, without the program) with
+/// `--out`/`--resume DIR` replaced by `--resume dir` and `--max-wingbeats N` dropped, so that the
+/// backend, the controller and its options are named again (a resume checks them against the
+/// checkpoint).
+fn resume_command(args: impl Iterator<Item = String>, dir: &Path) -> String {
+    let quote = |a: &str| {
+        let plain = a
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c));
+        if plain && !a.is_empty() {
+            a.to_string()
+        } else {
+            format!("'{}'", a.replace('\'', r"'\''"))
+        }
+    };
+    let mut words = vec!["wingfarm".to_string()];
+    let mut args = args.peekable();
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--out" | "--resume" | "--max-wingbeats" => {
+                args.next();
+            }
+            _ if ["--out=", "--resume=", "--max-wingbeats="]
+                .iter()
+                .any(|p| a.starts_with(p)) => {}
+            _ => words.push(quote(&a)),
+        }
+    }
+    words.push("--resume".into());
+    words.push(quote(&dir.display().to_string()));
+    words.join(" ")
 }
 
 /// The `summary` of `wingbeats.json`: how far the verified flight stayed from the path, the
@@ -382,4 +429,36 @@ fn timing_total(progress: &FlightProgress, run_wall_s: f64) -> serde_json::Value
         "wingbeats_wall_s": progress.timing.iter().map(|t| t.wall_s).sum::<f64>(),
         "run_wall_s": run_wall_s,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resume_command;
+    use std::path::Path;
+
+    #[test]
+    fn the_resume_command_names_the_run_s_options_again() {
+        let args = [
+            "fly",
+            "f.toml",
+            "--controller",
+            "db.sqlite",
+            "--refine",
+            "--backend",
+            "cpu",
+            "--max-wingbeats",
+            "3",
+            "--out",
+            "out dir",
+        ];
+        assert_eq!(
+            resume_command(args.iter().map(|a| a.to_string()), Path::new("out dir")),
+            "wingfarm fly f.toml --controller db.sqlite --refine --backend cpu --resume 'out dir'"
+        );
+        let args = ["fly", "f.toml", "--max-wingbeats=2", "--resume=d"];
+        assert_eq!(
+            resume_command(args.iter().map(|a| a.to_string()), Path::new("d")),
+            "wingfarm fly f.toml --resume d"
+        );
+    }
 }

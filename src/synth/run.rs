@@ -219,7 +219,28 @@ impl Synth<'_> {
                 (Method::Population, true) => progress.carry.clone(),
                 _ => None,
             };
+            let refine = self.refine;
             let result = match self.controller.as_deref_mut() {
+                Some(c) if refine => {
+                    // The controller's decision as the optimization's start (a carried
+                    // proposal is re-centred there).
+                    let state = start.state.state();
+                    let (params, mut record) = c.decide(flight, &start, &state, progress.s)?;
+                    if let Some(o) = record.as_object_mut() {
+                        o.insert("refined".into(), serde_json::Value::Bool(true));
+                    }
+                    let r =
+                        self.wingbeat_carried(index, &start, &params, carry.as_ref(), &mut |r| {
+                            observer.generation(index, r)
+                        })?;
+                    match r {
+                        BeatResult::Accepted(mut a) => {
+                            a.controller = Some(record);
+                            BeatResult::Accepted(a)
+                        }
+                        other => other,
+                    }
+                }
                 Some(c) => controlled_wingbeat(
                     c,
                     flight,

@@ -144,8 +144,14 @@ pub struct Synth<'a> {
     pub opts: RunOptions,
     /// The verification's (RK4, dt / substeps).
     pub verify: RunOptions,
-    /// When set, it decides every wingbeat and no optimizer runs (the evaluator is unused).
+    /// When set, it decides every wingbeat and no optimizer runs (the evaluator is unused),
+    /// unless `refine` is on.
     pub controller: Option<&'a mut dyn Controller>,
+    /// With a `controller`: each wingbeat is optimized (the settings' budget, on the evaluator)
+    /// starting from the controller's decision instead of the previous wingbeat's parameters
+    /// (a carried proposal, `[optimize.population] carry`, re-centred there); the decision's
+    /// record is kept.
+    pub refine: bool,
     /// Velocity impulses on the trunk, each applied at the start of the first wingbeat that
     /// starts at or after its time.
     pub pushes: Vec<Push>,
@@ -197,6 +203,7 @@ impl<'a> Synth<'a> {
             opts,
             verify,
             controller: None,
+            refine: false,
             pushes: Vec::new(),
         }
     }
