@@ -369,7 +369,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 /// `--out`/`--resume DIR` replaced by `--resume dir` and `--max-wingbeats N` dropped, so that the
 /// backend, the controller and its options are named again (a resume checks them against the
 /// checkpoint).
-fn resume_command(args: impl Iterator<Item = String>, dir: &Path) -> String {
+fn resume_command(mut args: impl Iterator<Item = String>, dir: &Path) -> String {
     let quote = |a: &str| {
         let plain = a
             .chars()
@@ -381,7 +381,6 @@ fn resume_command(args: impl Iterator<Item = String>, dir: &Path) -> String {
         }
     };
     let mut words = vec!["wingfarm".to_string()];
-    let mut args = args.peekable();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--out" | "--resume" | "--max-wingbeats" => {
