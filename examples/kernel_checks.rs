@@ -25,7 +25,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pack = pack_flyer(&flyer)?;
     let ctx = GpuContext::new(None)?;
     // The kernel `GpuBatch` builds on this adapter (its workgroup size included).
-    let source = batch_module_source_with(&flyer.model, Some(&pack), ctx.workgroup_size())?;
+    let source = batch_module_source_with(
+        &flyer.model,
+        Some(&pack),
+        ctx.workgroup_size(),
+        wingfarm::farm::gpu::Kernel::Invocations,
+    )?;
     println!("{} on {}", bird.display(), ctx.adapter.name);
     let checked = wgpu::ShaderRuntimeChecks::checked();
     let variants = [

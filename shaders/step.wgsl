@@ -76,16 +76,12 @@ fn advance(t: f32, dt: f32, h0: u32) {
     if (rk4) { rk4_finish(dt); }
 }
 
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
-    cand = gid.x;
-    if (cand >= params.n_candidates) { return; }
-    if (status[cand] != STATUS_OK) { return; }
-    clock0 = params.t0;
-    scheme = params.integrator;
-    load_state();
-    load_flight();
+// This dispatch's steps of candidate `cand` (state and flight already loaded): (steps done,
+// whether it diverged). Writes nothing to the buffers, so that a workgroup kernel's lanes, which
+// all run it on the same candidate (shaders/lanes.wgsl), leave the stores to one of them.
+fn run_steps() -> vec2<u32> {
     var done = 0u;
+    var diverged = 0u;
     for (var s = 0u; s < params.steps; s++) {
         let step = params.step0 + s;
         if (candidate_finished(step)) { break; }
@@ -95,29 +91,51 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
         done = s + 1u;
         if (state_is_bad()) {
             // Contained: the candidate stops here, marked; its neighbours are unaffected.
-            status[cand] = STATUS_DIVERGED;
+            diverged = 1u;
             break;
         }
         after_step(t + params.dt, 2u * step + 2u, params.dt);
     }
+    return vec2<u32>(done, diverged);
+}
+
+// Loads candidate `cand` at the dispatch's clock and scheme (a flight batch: the candidate's own).
+fn load_candidate() {
+    clock0 = params.t0;
+    scheme = params.integrator;
+    load_state();
+    load_flight();
+}
+
+// Stores what `run_steps` returned and left in the private state.
+fn store_candidate(r: vec2<u32>) {
+    if (r.y == 1u) { status[cand] = STATUS_DIVERGED; }
     store_state();
     store_flight(false);
-    progress[cand] += done;
+    progress[cand] += r.x;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
+    cand = gid.x;
+    if (cand >= params.n_candidates) { return; }
+    if (status[cand] != STATUS_OK) { return; }
+    load_candidate();
+    store_candidate(run_steps());
 }
 
 // Probe of the kinematics, force and dynamics stages at the stored state (parity tests): writes,
 // per candidate, qdd (MAX_NV), tau after the force stage (MAX_NV), then per body world position
-// (3), world rotation (9, column-major), external force (3) and torque (3).
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn probe_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
-    cand = gid.x;
-    if (cand >= params.n_candidates) { return; }
+// (3), world rotation (9, column-major), external force (3) and torque (3); `writes` as for
+// `run_steps`.
+fn probe_candidate(writes: bool) {
     load_state();
     load_flight();
     stage = 0u;
     set_prescribed(params.t0, true);
     kinematics();
     forces(params.t0, 0u);
+    if (!writes) { return; }
     store_flight(true);
     let stride = 2u * MAX_NV + MAX_BODIES * 18u;
     let base = cand * stride;
@@ -135,4 +153,11 @@ fn probe_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
             probe_out[o + 15u + k] = fext_torque[i][k];
         }
     }
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn probe_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
+    cand = gid.x;
+    if (cand >= params.n_candidates) { return; }
+    probe_candidate(true);
 }

@@ -110,7 +110,38 @@ fn bench_reports_throughput_per_population() {
             assert!(row["bird_steps"].as_u64().unwrap() >= n as u64);
         }
         assert!(r["backend"].as_str().unwrap().starts_with(backend));
+        // The GPU kernel is the adapter's own: CI's software adapter runs one candidate per
+        // invocation.
+        let kernel = if backend == "gpu" {
+            Value::from("invocations")
+        } else {
+            Value::Null
+        };
+        assert_eq!(r["kernel"], kernel, "{backend}");
     }
+}
+
+/// `--kernel` on the CPU backend is refused (exit 2), and a `WINGFARM_KERNEL` that names no kernel
+/// is a clear error before any kernel is built.
+#[test]
+fn a_kernel_choice_the_backend_cannot_honour_is_refused() {
+    let o = bench_sparrow("cpu", "1", &["--kernel", "lanes"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--kernel: the CPU backend has no GPU kernel"),
+        "{}",
+        stderr(&o)
+    );
+    if !common::gpu::have_adapter() {
+        return;
+    }
+    let o = bench_sparrow("gpu", "1", &[], &[("WINGFARM_KERNEL", "sideways")]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("WINGFARM_KERNEL=sideways: expected invocations or lanes"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// Without an adapter, `--backend gpu` is a clear error (exit 1) and `auto` falls back to the CPU

@@ -7,10 +7,18 @@
 mod common;
 
 use rand::{RngExt, SeedableRng};
+use wingfarm::farm::gpu::{GpuContext, Kernel};
 use wingfarm::farm::{BatchEvaluator, BeatSetup, Precision, Score, ScoreStatus};
 use wingfarm::flight::RunOptions;
 use wingfarm::scene::{Flight, load_flight};
 use wingfarm::wingbeat::{N_PARAMS, WingbeatParams};
+
+/// A context whose flight batches run `kernel` (the adapter's own choice is `Kernel::for_adapter`).
+fn context_with(kernel: Kernel) -> Option<GpuContext> {
+    let mut ctx = common::gpu::context()?;
+    ctx.kernel = kernel;
+    Some(ctx)
+}
 
 fn flight(name: &str) -> Flight {
     load_flight(std::path::Path::new(&format!(
@@ -86,13 +94,26 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 /// 1 mm/s for the end state and 1e-3 relative for the terms (the largest errors are printed).
 #[test]
 fn whole_wingbeats_match_the_f64_reference() {
-    let Some(ctx) = common::gpu::context() else {
+    whole_wingbeats_match(Kernel::Invocations, 257);
+}
+
+/// The same for the workgroup kernel (one candidate per workgroup, feathers over lanes): 21
+/// candidates, as the software adapter runs every lane's copy of the articulated body in turn
+/// (`bench`: about 0.9 s per eagle wingbeat on llvmpipe, against 0.02 s for the invocations kernel).
+#[test]
+fn whole_wingbeats_of_the_lanes_kernel_match_the_f64_reference() {
+    whole_wingbeats_match(Kernel::Lanes, 21);
+}
+
+/// `n` candidates (`WINGFARM_PARITY_CANDIDATES` overrides) of each case on `kernel`.
+fn whole_wingbeats_match(kernel: Kernel, n: usize) {
+    let Some(ctx) = context_with(kernel) else {
         return;
     };
     let n: usize = std::env::var("WINGFARM_PARITY_CANDIDATES")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(257);
+        .unwrap_or(n);
     let mut gpu = BatchEvaluator::gpu(ctx);
     // Each bird at its scene's scheme, and the eagle with its aerodynamics held over the steps.
     for (i, (name, aero_held)) in [
@@ -109,7 +130,10 @@ fn whole_wingbeats_match_the_f64_reference() {
             aero_held,
             ..RunOptions::of_flight(&f)
         };
-        let name = format!("{name}{}", if aero_held { " (aero held)" } else { "" });
+        let name = format!(
+            "{name}{} ({kernel:?} kernel)",
+            if aero_held { " (aero held)" } else { "" }
+        );
         let setup = BeatSetup::first_of_flight(&f, &opts);
         let params = random_params(100 + i as u64, n);
         let t = std::time::Instant::now();
@@ -176,14 +200,25 @@ fn whole_wingbeats_match_the_f64_reference() {
 /// [0, 1]) mixed into the batch are marked and leave their neighbours' scores unchanged.
 #[test]
 fn batches_are_deterministic_and_contain_bad_candidates() {
-    let Some(ctx) = common::gpu::context() else {
+    deterministic_and_contained(Kernel::Invocations, 70);
+}
+
+#[test]
+fn lanes_kernel_batches_are_deterministic_and_contain_bad_candidates() {
+    deterministic_and_contained(Kernel::Lanes, 20);
+}
+
+/// `n` candidates; candidates 3 and min(n, 45) - 5 are made invalid.
+fn deterministic_and_contained(kernel: Kernel, n: usize) {
+    let Some(ctx) = context_with(kernel) else {
         return;
     };
     let f = flight("sparrow_cruise");
     let opts = RunOptions::of_flight(&f);
     let setup = BeatSetup::first_of_flight(&f, &opts);
     let mut ev = BatchEvaluator::gpu(ctx);
-    let clean = random_params(7, 70);
+    let clean = random_params(7, n);
+    let bad = [3, n.min(45) - 5];
     let a = ev.evaluate(&setup, &clean).unwrap();
     let b = ev.evaluate(&setup, &clean).unwrap();
     for (x, y) in a.iter().zip(&b) {
@@ -191,11 +226,11 @@ fn batches_are_deterministic_and_contain_bad_candidates() {
         assert_eq!(x.end.q, y.end.q);
     }
     let mut mixed = clean.clone();
-    mixed[3].values[5] = f64::NAN;
-    mixed[40].values[0] = 1.5;
+    mixed[bad[0]].values[5] = f64::NAN;
+    mixed[bad[1]].values[0] = 1.5;
     let m = ev.evaluate(&setup, &mixed).unwrap();
     for (c, (x, y)) in m.iter().zip(&a).enumerate() {
-        if c == 3 || c == 40 {
+        if bad.contains(&c) {
             assert!(
                 matches!(x.status, ScoreStatus::Invalid { .. }),
                 "{c}: {:?}",
@@ -264,10 +299,19 @@ fn reference_forces<T: wingfarm::reference::Real>(
 /// reference, within 10 × the f32 reference's own error (plus 1e-6 of the quantity's scale).
 #[test]
 fn force_stages_match_the_f32_reference() {
+    force_stages_match(Kernel::Invocations);
+}
+
+#[test]
+fn force_stages_of_the_lanes_kernel_match_the_f32_reference() {
+    force_stages_match(Kernel::Lanes);
+}
+
+fn force_stages_match(kernel: Kernel) {
     use wingfarm::farm::gpu::GpuBatch;
     use wingfarm::farm::layout::BEAT_STRIDE;
     use wingfarm::farm::pack_flight::{beat_steps, beat_words, pack_flyer, timeline_words};
-    let Some(ctx) = common::gpu::context() else {
+    let Some(ctx) = context_with(kernel) else {
         return;
     };
     let f = flight("eagle_cruise");
@@ -278,6 +322,7 @@ fn force_stages_match_the_f32_reference() {
     pack.set_dt(f.dt);
     let n = 37;
     let batch = GpuBatch::new_flight(&ctx, model, &pack, n, 4).unwrap();
+    assert_eq!(batch.kernel(), kernel);
     let params = random_params(11, n);
     let states: Vec<_> = (0..n)
         .map(|c| {

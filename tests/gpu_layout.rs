@@ -3,7 +3,8 @@
 
 use std::mem::{offset_of, size_of};
 
-use wingfarm::farm::gpu::shaders::batch_module_source;
+use wingfarm::farm::gpu::Kernel;
+use wingfarm::farm::gpu::shaders::{batch_module_source, batch_module_source_with, lanes_for};
 use wingfarm::farm::layout::{BodyGpu, FeatherGpu, ModelHeader, StepParams};
 use wingfarm::farm::pack_flight::{FlightPack, pack_flyer};
 
@@ -22,15 +23,18 @@ fn module_for(model: &wingfarm::model::Model) -> naga::Module {
 }
 
 fn flight_module_for(model: &wingfarm::model::Model, pack: Option<&FlightPack>) -> naga::Module {
-    let src = batch_module_source(model, pack).unwrap();
+    validated(&batch_module_source(model, pack).unwrap())
+}
+
+fn validated(src: &str) -> naga::Module {
     let module =
-        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+        naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),
     )
     .validate(&module)
-    .unwrap_or_else(|e| panic!("shader validation: {}", e.emit_to_string(&src)));
+    .unwrap_or_else(|e| panic!("shader validation: {}", e.emit_to_string(src)));
     module
 }
 
@@ -121,7 +125,7 @@ fn eagle_flight() -> (wingfarm::scene::Flyer, FlightPack) {
 }
 
 /// The flight module (feathers, aero, control and objective stages) validates for every bird with
-/// wingbeats; the prescribed-kinematics ibis is refused with a reason.
+/// wingbeats, for both kernels; the prescribed-kinematics ibis is refused with a reason.
 #[test]
 fn every_flight_module_validates() {
     for bird in ["eagle", "raven", "sparrow"] {
@@ -130,6 +134,21 @@ fn every_flight_module_validates() {
         let pack = pack_flyer(&flyer).unwrap();
         assert!(pack.n_feathers() > 0 && pack.groups.len() > 1, "{bird}");
         flight_module_for(&flyer.model, Some(&pack));
+        // The workgroup kernel's module: its entry points run one workgroup of a lane per feather.
+        let lanes = validated(
+            &batch_module_source_with(&flyer.model, Some(&pack), 8, Kernel::Lanes).unwrap(),
+        );
+        for name in ["step_batch_lanes", "probe_dynamics_lanes"] {
+            let e = lanes.entry_points.iter().find(|e| e.name == name);
+            let size = e
+                .unwrap_or_else(|| panic!("{bird}: no entry point {name}"))
+                .workgroup_size;
+            assert_eq!(size, [lanes_for(pack.n_feathers()), 1, 1], "{bird} {name}");
+            assert!(
+                size[0] as usize >= pack.n_feathers(),
+                "{bird}: a lane per feather"
+            );
+        }
     }
     let path = format!("{}/scenes/birds/bald_ibis.toml", env!("CARGO_MANIFEST_DIR"));
     let ibis = wingfarm::scene::load_flyer(std::path::Path::new(&path)).unwrap();

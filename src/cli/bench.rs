@@ -1,6 +1,6 @@
-//! `wingfarm bench --backend gpu|cpu [--adapter A] --scene FLIGHT --population 1,64,1024
-//! [--scheme INTEGRATOR:DT[:held]] [--json]`: throughput of the batch evaluator on a flight
-//! scene's first wingbeat, at the scene's scheme or the one given.
+//! `wingfarm bench --backend gpu|cpu [--adapter A] [--kernel invocations|lanes] --scene FLIGHT
+//! --population 1,64,1024 [--scheme INTEGRATOR:DT[:held]] [--json]`: throughput of the batch
+//! evaluator on a flight scene's first wingbeat, at the scene's scheme or the one given.
 //!
 //! Candidates are the scene's starting parameters (its params file, else the default) with every
 //! value perturbed uniformly by ±`spread` (what an optimizer's population looks like). A bird-step
@@ -14,7 +14,7 @@ use std::time::Instant;
 use anyhow::anyhow;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
-use wingfarm::farm::gpu::{BatchTimes, BuildTimes};
+use wingfarm::farm::gpu::{BatchTimes, BuildTimes, Kernel};
 use wingfarm::farm::{BackendChoice, BatchEvaluator, BeatSetup};
 use wingfarm::flight::{RunOptions, default_params};
 use wingfarm::wingbeat::WingbeatParams;
@@ -33,6 +33,11 @@ pub struct Args {
     /// Adapter index or part of its name (`wingfarm adapters` lists them).
     #[arg(long)]
     pub adapter: Option<String>,
+    /// GPU kernel: invocations (one candidate per invocation) or lanes (one per workgroup, the
+    /// feathers over its lanes); without it, the adapter's own (lanes on hardware, invocations on
+    /// a software adapter).
+    #[arg(long, value_enum)]
+    pub kernel: Option<Kernel>,
     /// Population sizes, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,64,1024")]
     pub population: Vec<usize>,
@@ -70,6 +75,8 @@ struct Row {
 struct Report {
     scene: String,
     backend: String,
+    /// The GPU kernel (none on the CPU).
+    kernel: Option<Kernel>,
     /// Opening the device (adapter enumeration, device creation), s.
     device_seconds: f64,
     /// Kernel build (shader compilation, buffers) and the first one-candidate batch, s; 0 for
@@ -131,6 +138,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut ev = BatchEvaluator::new(args.backend, args.adapter.as_deref())
         .map_err(|e| CliError::Other(e.into()))?;
     let device_seconds = clock.elapsed().as_secs_f64();
+    let kernel = match &mut ev.backend {
+        wingfarm::farm::evaluator::Backend::Gpu { ctx, .. } => {
+            if let Some(k) = args.kernel {
+                ctx.kernel = k;
+            }
+            Some(ctx.kernel)
+        }
+        _ => None,
+    };
+    if args.kernel.is_some() && kernel.is_none() {
+        return Err(CliError::Input(
+            "--kernel: the CPU backend has no GPU kernel (use --backend gpu)".into(),
+        ));
+    }
     if let Some(n) = &ev.notice {
         eprintln!("notice: {n}");
     }
@@ -197,6 +218,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let report = Report {
         scene: args.scene.display().to_string(),
         backend: ev.describe(),
+        kernel,
         device_seconds,
         setup_seconds,
         build,
@@ -209,8 +231,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Other(e.into()))?;
         return emit(&format!("{json}\n"));
     }
+    let kernel = report
+        .kernel
+        .map_or(String::new(), |k| format!(", {k:?} kernel").to_lowercase());
     let mut o = format!(
-        "scene {}\nbackend {}\ndevice {:.2} s, setup {:.2} s (kernel build), scheme {}\n",
+        "scene {}\nbackend {}{kernel}\ndevice {:.2} s, setup {:.2} s (kernel build), scheme {}\n",
         report.scene, report.backend, report.device_seconds, report.setup_seconds, report.scheme
     );
     if let Some(b) = &report.build {

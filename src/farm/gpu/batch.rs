@@ -1,4 +1,5 @@
-//! A batch of candidate states on the device, stepped by the `step_batch` kernel.
+//! A batch of candidate states on the device, stepped by the `step_batch` kernel (or, for a flight
+//! batch with [`Kernel::Lanes`], `step_batch_lanes`: one candidate per workgroup).
 //!
 //! Pipelines, the bind group and the staging buffers are built once per batch object and reused
 //! for every run; state stays on the device between dispatches.
@@ -6,9 +7,9 @@
 use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
-use super::context::{GpuContext, GpuError};
+use super::context::{GpuContext, GpuError, Kernel};
 use super::pipeline_cache::DiskPipelineCache;
-use super::shaders::batch_module_source_with;
+use super::shaders::{batch_module_source_with, lanes_for};
 use crate::farm::layout::{
     BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
     MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
@@ -112,6 +113,9 @@ pub struct GpuBatch {
     flight: Option<FlightBuffers>,
     /// Invocations per workgroup of this batch's kernels.
     workgroup_size: u32,
+    /// The kernel this batch runs (always [`Kernel::Invocations`] for a skeleton batch); with
+    /// [`Kernel::Lanes`] a workgroup is one candidate.
+    kernel: Kernel,
     /// Most steps one dispatch may ask of an invocation on this adapter, per integrator
     /// (Euler, RK4), found by calibration.
     max_steps: [u32; 2],
@@ -166,6 +170,14 @@ fn compute_pipeline(
     })
 }
 
+/// The step and probe entry points of `kernel` (shaders/step.wgsl's, shaders/lanes.wgsl's).
+fn entry_points(kernel: Kernel) -> (&'static str, &'static str) {
+    match kernel {
+        Kernel::Invocations => ("step_batch", "probe_dynamics"),
+        Kernel::Lanes => ("step_batch_lanes", "probe_dynamics_lanes"),
+    }
+}
+
 impl GpuBatch {
     /// Packs `model` and allocates room for `capacity` candidates (skeleton batches: forces are
     /// the uploaded joint forces minus damping).
@@ -194,10 +206,19 @@ impl GpuBatch {
     ) -> Result<Self, GpuError> {
         let device = ctx.device.clone();
         let (header, bodies) = pack_model(model)?;
-        let workgroup_size = ctx.workgroup_size();
+        let kernel = if flight.is_some() {
+            ctx.kernel
+        } else {
+            Kernel::Invocations
+        };
+        let workgroup_size = match (kernel, flight) {
+            (Kernel::Lanes, Some((pack, _))) => lanes_for(pack.n_feathers()),
+            _ => ctx.workgroup_size(),
+        };
         let mut times = BuildTimes::default();
         let clock = std::time::Instant::now();
-        let source = batch_module_source_with(model, flight.map(|f| f.0), workgroup_size)?;
+        let source =
+            batch_module_source_with(model, flight.map(|f| f.0), ctx.workgroup_size(), kernel)?;
         times.source = clock.elapsed().as_secs_f64();
         let disk_cache = DiskPipelineCache::open(ctx, &source);
         times.cache_loaded = disk_cache.loaded;
@@ -369,7 +390,7 @@ impl GpuBatch {
             &device,
             &pipeline_layout,
             &module,
-            "step_batch",
+            entry_points(kernel).0,
             disk_cache.cache.as_ref(),
         );
         times.pipeline = clock.elapsed().as_secs_f64();
@@ -391,6 +412,7 @@ impl GpuBatch {
             staging,
             flight: fb,
             workgroup_size,
+            kernel,
             max_steps: [CALIBRATION_STEPS; 2],
             bind_group,
             step_pipeline,
@@ -500,6 +522,24 @@ impl GpuBatch {
             .write_buffer(&self.progress, 0, bytemuck::cast_slice(&vec![0u32; n]));
     }
 
+    /// The (x, y) workgroups of a dispatch over `n` candidates: one per `workgroup_size`
+    /// candidates, or with [`Kernel::Lanes`] one per candidate, in rows of at most 32 768 (a
+    /// dimension holds at most 65 535; shaders/lanes.wgsl numbers them x + y · nx).
+    fn workgroups(&self, n: u32) -> (u32, u32) {
+        match self.kernel {
+            Kernel::Invocations => (n.div_ceil(self.workgroup_size), 1),
+            Kernel::Lanes => {
+                let x = n.clamp(1, 32_768);
+                (x, n.div_ceil(x))
+            }
+        }
+    }
+
+    /// The kernel this batch runs.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
     fn dispatch(&self, pipeline: &wgpu::ComputePipeline, params: StepParams) {
         self.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -508,7 +548,8 @@ impl GpuBatch {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.dispatch_workgroups(params.n_candidates.div_ceil(self.workgroup_size), 1, 1);
+            let (x, y) = self.workgroups(params.n_candidates);
+            pass.dispatch_workgroups(x, y, 1);
         }
         self.queue.submit([enc.finish()]);
     }
@@ -773,7 +814,7 @@ impl GpuBatch {
                     &self.device,
                     &self.pipeline_layout,
                     &self.module,
-                    "probe_dynamics",
+                    entry_points(self.kernel).1,
                     None,
                 )
             }),

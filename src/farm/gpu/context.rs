@@ -97,8 +97,49 @@ fn capability_rank(t: DeviceType) -> u32 {
 }
 
 /// A device and its queue on one adapter.
+/// How a flight batch's kernel maps candidates onto the adapter's invocations (skeleton batches,
+/// which have no feathers to split, always use [`Kernel::Invocations`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kernel {
+    /// One candidate per invocation (`step_batch`): what a software adapter runs fastest, its
+    /// SIMD lanes over candidates.
+    Invocations,
+    /// One candidate per workgroup (`step_batch_lanes`, shaders/lanes.wgsl): the feathers'
+    /// aerodynamics split over the workgroup's lanes, for hardware adapters.
+    Lanes,
+}
+
+impl Kernel {
+    /// The kernel for an adapter: [`Kernel::Lanes`] on hardware, [`Kernel::Invocations`] on a
+    /// software adapter.
+    pub fn for_adapter(adapter: &AdapterSummary) -> Self {
+        if adapter.is_software() {
+            Kernel::Invocations
+        } else {
+            Kernel::Lanes
+        }
+    }
+
+    /// The kernel `WINGFARM_KERNEL` names (`invocations` or `lanes`), if it is set.
+    pub fn from_env() -> Result<Option<Self>, GpuError> {
+        use clap::ValueEnum;
+        match std::env::var("WINGFARM_KERNEL") {
+            Ok(v) => Kernel::from_str(&v, true).map(Some).map_err(|_| {
+                GpuError::Unsupported(format!(
+                    "WINGFARM_KERNEL={v}: expected invocations or lanes"
+                ))
+            }),
+            Err(_) => Ok(None),
+        }
+    }
+}
+
 pub struct GpuContext {
     pub adapter: AdapterSummary,
+    /// The flight batches' kernel: [`Kernel::from_env`], else [`Kernel::for_adapter`]; it may be
+    /// set otherwise before a batch is built.
+    pub kernel: Kernel,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     /// Whether the device has `Features::PIPELINE_CACHE` (requested whenever the adapter has it;
@@ -120,6 +161,7 @@ impl GpuContext {
     /// Opens the adapter chosen by `selector` — its index in `list_adapters(false)` or a
     /// case-insensitive part of its name — or, without one, the most capable adapter.
     pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {
+        let chosen_kernel = Kernel::from_env()?;
         let all = adapters(false);
         if all.is_empty() {
             return Err(GpuError::NoAdapter);
@@ -165,8 +207,10 @@ impl GpuContext {
             adapter: info.name.clone(),
             reason: e.to_string(),
         })?;
+        let adapter = summary(index, &info);
         Ok(Self {
-            adapter: summary(index, &info),
+            kernel: chosen_kernel.unwrap_or_else(|| Kernel::for_adapter(&adapter)),
+            adapter,
             device,
             queue,
             pipeline_cache: features.contains(wgpu::Features::PIPELINE_CACHE),

@@ -10,5 +10,5 @@ pub mod schedule;
 pub mod shaders;
 
 pub use batch::{BuildTimes, GpuBatch};
-pub use context::{AdapterSummary, GpuContext, GpuError, list_adapters};
+pub use context::{AdapterSummary, GpuContext, GpuError, Kernel, list_adapters};
 pub use flight::{BatchTimes, GpuFlight};

@@ -55,8 +55,13 @@ fn body_args(model: &Model) -> Vec<BodyArgs> {
 
 /// The generated WGSL of `model`'s schedule: the model's bodies as constants and the per-body
 /// stage calls; with `flight`, also the feather-group, overlap-set and role calls of a flight
-/// batch (else its hooks are empty).
-pub fn schedule_source(model: &Model, flight: Option<&FlightPack>) -> Result<String, LayoutError> {
+/// batch (else its hooks are empty). With `lanes`, a flight batch's feather aerodynamics is
+/// split over the lanes of a workgroup (shaders/lanes.wgsl).
+pub fn schedule_source(
+    model: &Model,
+    flight: Option<&FlightPack>,
+    lanes: bool,
+) -> Result<String, LayoutError> {
     let (_, packed) = pack_model(model)?;
     let bodies = body_args(model);
     let (nq, nv) = (model.nq, model.nv);
@@ -100,7 +105,7 @@ pub fn schedule_source(model: &Model, flight: Option<&FlightPack>) -> Result<Str
     }
     line!("}}");
     match flight {
-        Some(pack) => flight_schedule(w, pack),
+        Some(pack) => flight_schedule(w, pack, lanes),
         None => {
             line!("fn load_flight() {{}}");
             line!("fn store_flight(with_eq: bool) {{}}");
@@ -254,8 +259,9 @@ fn lit(x: f64) -> String {
 }
 
 /// The flight batch's generated part: constants, the beat load, spread fractions, feather-group
-/// and set calls, role PD calls, the force stage additions and the after-step sampling.
-fn flight_schedule(w: &mut String, pack: &FlightPack) {
+/// and set calls, role PD calls, the force stage additions and the after-step sampling; with
+/// `lanes`, the workgroup kernel's split of the feather aerodynamics and its gather.
+fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
     let (fold_k, fold_toward, elbow_flip, wrist_flip) = pack.wingbeat_constants();
     line!("const N_FEATHERS: u32 = {}u;", pack.n_feathers());
@@ -372,6 +378,9 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
             g.last
         );
     }
+    if lanes {
+        line!("        feather_aero_gather();");
+    }
     line!("        if (aero_held) {{");
     for b in &aero_bodies {
         line!("            hold_aero({b}u);");
@@ -388,7 +397,10 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
     counts.sort_unstable();
     counts.dedup();
     for n in counts {
-        feather_aero_group(w, n);
+        feather_aero_group(w, n, lanes);
+    }
+    if lanes {
+        feather_aero_gather(w, pack);
     }
 
     line!("fn after_step(t: f32, h: u32, dt: f32) {{");
@@ -416,17 +428,30 @@ fn flight_schedule(w: &mut String, pack: &FlightPack) {
 
 /// `feather_aero_group_<n>`: a group's loop over its feathers (shaders/aero.wgsl) with the `n`
 /// vane segments written out, root to tip for the forces, tip to root for the bend equilibria.
-fn feather_aero_group(w: &mut String, n: usize) {
+/// With `lanes` (the workgroup kernel), over the group's feathers of this lane only, each
+/// feather's force, torque and equilibria published in workgroup memory (shaders/lanes.wgsl)
+/// instead of added to the body.
+fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
     macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
     line!("fn feather_aero_group_{n}(body: u32, oset: u32, group: u32, first: u32, last: u32) {{");
     line!("    let rot = kin_rot[body];");
     line!("    let com = BODIES[body].com;");
-    line!("    var f_sum = vec3<f32>(0.0);");
-    line!("    var t_sum = vec3<f32>(0.0);");
-    line!("    for (var j = first; j < last; j++) {{");
+    let sums = |w: &mut String, indent: &str| {
+        writeln!(w, "{indent}var f_sum = vec3<f32>(0.0);").unwrap();
+        writeln!(w, "{indent}var t_sum = vec3<f32>(0.0);").unwrap();
+    };
+    if lanes {
+        line!("    for (var j = lane_first(first); j < last; j += LANES) {{");
+    } else {
+        sums(w, "    ");
+        line!("    for (var j = first; j < last; j++) {{");
+    }
     line!("        let f = feather_table[j];");
     line!("        let v = vane_of(f, spread[group], fs_twist[j], overlap[oset], rot, {n}u);");
     line!("        let k0 = f.ids.x;");
+    if lanes {
+        sums(w, "        ");
+    }
     for i in 0..n {
         let (theta, root) = if i == 0 {
             ("0.0".to_string(), "f.root".to_string())
@@ -439,18 +464,58 @@ fn feather_aero_group(w: &mut String, n: usize) {
         line!("        f_sum += s{i}.force;");
         line!("        t_sum += s{i}.torque;");
     }
+    if lanes {
+        line!("        lane_force[j] = f_sum;");
+        line!("        lane_torque[j] = t_sum;");
+    }
     line!("        var f_acc = vec3<f32>(0.0);");
     line!("        var m_acc = vec3<f32>(0.0);");
+    let bend_eq = if lanes { "lane_bend_eq" } else { "fs_bend_eq" };
     for i in (0..n).rev() {
         line!(
-            "        fs_bend_eq[k0 + {i}u] = vane_bend_eq(v, s{i}, f.seg_compliance[{}][{}], &f_acc, &m_acc);",
+            "        {bend_eq}[k0 + {i}u] = vane_bend_eq(v, s{i}, f.seg_compliance[{}][{}], &f_acc, &m_acc);",
             i / 4,
             i % 4
         );
     }
     line!("        vane_twist_eq(j, f, v, f_acc, m_acc);");
-    line!("    }}");
-    line!("    fext_force[body] += f_sum;");
-    line!("    fext_torque[body] += t_sum;");
+    if lanes {
+        line!("        lane_twist_eq[j] = fs_twist_eq[j];");
+        line!("    }}");
+    } else {
+        line!("    }}");
+        line!("    fext_force[body] += f_sum;");
+        line!("    fext_torque[body] += t_sum;");
+    }
+    line!("}}");
+}
+
+/// `feather_aero_gather`: after every lane has published its feathers, each lane copies all
+/// equilibria into its private feather state and adds each group's forces to its body, summed in
+/// feather order (the same sums in every lane); the second barrier keeps the next evaluation's
+/// writes from overtaking a slower lane's reads.
+fn feather_aero_gather(w: &mut String, pack: &FlightPack) {
+    macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
+    line!("fn feather_aero_gather() {{");
+    line!("    workgroupBarrier();");
+    for k in 0..pack.n_segments {
+        line!("    fs_bend_eq[{k}] = lane_bend_eq[{k}];");
+    }
+    for j in 0..pack.n_feathers() {
+        line!("    fs_twist_eq[{j}] = lane_twist_eq[{j}];");
+    }
+    for g in &pack.groups {
+        line!("    {{");
+        line!("        var f_sum = vec3<f32>(0.0);");
+        line!("        var t_sum = vec3<f32>(0.0);");
+        for j in g.first..g.last {
+            line!("        f_sum += lane_force[{j}];");
+            line!("        t_sum += lane_torque[{j}];");
+        }
+        line!("        fext_force[{}] += f_sum;", g.body);
+        line!("        fext_torque[{}] += t_sum;", g.body);
+        line!("    }}");
+    }
+    line!("    workgroupBarrier();");
     line!("}}");
 }
