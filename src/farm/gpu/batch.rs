@@ -9,7 +9,7 @@ use wgpu::util::DeviceExt;
 
 use super::context::{GpuContext, GpuError, Kernel};
 use super::pipeline_cache::DiskPipelineCache;
-use super::shaders::{batch_module_source_with, lanes_for};
+use super::shaders::batch_module_source_with;
 use crate::farm::layout::{
     BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
     MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
@@ -111,7 +111,8 @@ pub struct GpuBatch {
     progress: wgpu::Buffer,
     staging: wgpu::Buffer,
     flight: Option<FlightBuffers>,
-    /// Invocations per workgroup of this batch's kernels.
+    /// Invocations per workgroup of the invocations kernel (the lanes kernel's workgroup is one
+    /// candidate: `shaders::lanes_for` lanes).
     workgroup_size: u32,
     /// The kernel this batch runs (always [`Kernel::Invocations`] for a skeleton batch); with
     /// [`Kernel::Lanes`] a workgroup is one candidate.
@@ -211,14 +212,10 @@ impl GpuBatch {
         } else {
             Kernel::Invocations
         };
-        let workgroup_size = match (kernel, flight) {
-            (Kernel::Lanes, Some((pack, _))) => lanes_for(pack.n_feathers()),
-            _ => ctx.workgroup_size(),
-        };
+        let workgroup_size = ctx.workgroup_size();
         let mut times = BuildTimes::default();
         let clock = std::time::Instant::now();
-        let source =
-            batch_module_source_with(model, flight.map(|f| f.0), ctx.workgroup_size(), kernel)?;
+        let source = batch_module_source_with(model, flight.map(|f| f.0), workgroup_size, kernel)?;
         times.source = clock.elapsed().as_secs_f64();
         let disk_cache = DiskPipelineCache::open(ctx, &source);
         times.cache_loaded = disk_cache.loaded;

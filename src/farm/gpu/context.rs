@@ -96,7 +96,6 @@ fn capability_rank(t: DeviceType) -> u32 {
     }
 }
 
-/// A device and its queue on one adapter.
 /// How a flight batch's kernel maps candidates onto the adapter's invocations (skeleton batches,
 /// which have no feathers to split, always use [`Kernel::Invocations`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -135,6 +134,7 @@ impl Kernel {
     }
 }
 
+/// A device and its queue on one adapter.
 pub struct GpuContext {
     pub adapter: AdapterSummary,
     /// The flight batches' kernel: [`Kernel::from_env`], else [`Kernel::for_adapter`]; it may be

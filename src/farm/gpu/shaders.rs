@@ -59,7 +59,7 @@ pub fn batch_module_source_with(
 ) -> Result<String, crate::farm::layout::LayoutError> {
     let lanes = kernel == Kernel::Lanes && flight.is_some();
     let mut s = wgsl_prelude(workgroup_size);
-    if let (true, Some(pack)) = (lanes, flight) {
+    if let Some(pack) = flight.filter(|_| lanes) {
         s.push_str(&format!(
             "const LANES: u32 = {}u;\n",
             lanes_for(pack.n_feathers())
