@@ -1,7 +1,8 @@
 //! What each of naga's run-time checks costs in a bird's kernel build (issue 12, kernel build):
-//! the flight kernel's `step_batch` pipeline created with all checks (what wingfarm does), and
+//! the flight kernel's `step_batch` pipeline created with all checks (what wingfarm does with
+//! `WINGFARM_SHADER_CHECKS=on`, or where src/farm/gpu/checks.rs cannot prove them unneeded), and
 //! with the index bounds checks, the forced loop bounding or the integer-division guards off, and
-//! with all off; the wall time of `create_shader_module` + `create_compute_pipeline` each (on
+//! with all off (what wingfarm builds once the proof holds, on Vulkan); the wall time of `create_shader_module` + `create_compute_pipeline` each (on
 //! lavapipe: naga's SPIR-V, then the driver's NIR passes; LLVM runs at a first dispatch, which
 //! this never makes).
 //!

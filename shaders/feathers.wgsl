@@ -84,12 +84,15 @@ fn set_overlap(oset: u32, inv_area: f32, several: bool) {
     set_started[oset] = false;
 }
 
-// theta <- theta_eq + (theta - theta_eq) exp(-dt/T_c), per segment and for the twist.
-fn feathers_update() {
-    for (var j = 0u; j < N_FEATHERS; j++) {
+// theta <- theta_eq + (theta - theta_eq) exp(-dt/T_c), per segment and for the twist, for the
+// feathers [first, last) of a group of `nseg` segments each from segment `seg_first` on (the
+// generated `feathers_update` calls it per group, in feather order).
+fn feathers_update_group(first: u32, last: u32, seg_first: u32, nseg: u32) {
+    for (var j = first; j < last; j++) {
         let f = feather_table[j];
-        for (var i = 0u; i < f.ids.y; i++) {
-            let k = f.ids.x + i;
+        let k0 = seg_first + (j - first) * nseg;
+        for (var i = 0u; i < nseg; i++) {
+            let k = k0 + i;
             fs_bend[k] = fs_bend_eq[k] + (fs_bend[k] - fs_bend_eq[k]) * f.decay;
         }
         fs_twist[j] = fs_twist_eq[j] + (fs_twist[j] - fs_twist_eq[j]) * f.decay;
@@ -98,7 +101,7 @@ fn feathers_update() {
 
 // Sum of b_j^2 over a group, b_j = max(0, (u - wind) . e_end): the speed at which the tip segment's
 // centre moves backward along its own shaft through the air.
-fn backward_speeds_group(body: u32, group: u32, first: u32, last: u32, nseg: u32) -> f32 {
+fn backward_speeds_group(body: u32, group: u32, first: u32, last: u32, nseg: u32, seg_first: u32) -> f32 {
     let sigma = spread[group];
     let rot = kin_rot[body];
     var sum = 0.0;
@@ -109,8 +112,9 @@ fn backward_speeds_group(body: u32, group: u32, first: u32, last: u32, nseg: u32
         var theta = 0.0;
         var p = f.root;
         var e = fr.shaft;
+        let k0 = seg_first + (j - first) * nseg;
         for (var i = 0u; i < nseg; i++) {
-            theta += fs_bend[f.ids.x + i];
+            theta += fs_bend[k0 + i];
             e = fr.shaft * cos(theta) + fr.normal * sin(theta);
             if (i + 1u < nseg) { p += e * ell; }
         }

@@ -142,7 +142,7 @@ fn probe_candidate(writes: bool) {
     for (var i = 0u; i < MAX_NV; i++) { probe_out[base + MAX_NV + i] = select(0.0, tau[i], i < model.nv); }
     dynamics();
     for (var i = 0u; i < MAX_NV; i++) { probe_out[base + i] = select(0.0, qdd[i], i < model.nv); }
-    for (var i = 0u; i < model.n_bodies; i++) {
+    for (var i = 0u; i < N_BODIES; i++) {
         let o = base + 2u * MAX_NV + i * 18u;
         probe_out[o] = kin_pos[i].x; probe_out[o + 1u] = kin_pos[i].y; probe_out[o + 2u] = kin_pos[i].z;
         for (var c = 0u; c < 3u; c++) {

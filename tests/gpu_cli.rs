@@ -118,11 +118,16 @@ fn bench_reports_throughput_per_population() {
             Value::Null
         };
         assert_eq!(r["kernel"], kernel, "{backend}");
+        // CI's software adapter is Vulkan (lavapipe): the sparrow's kernel is proven not to need
+        // naga's run-time checks and built without them (src/farm/gpu/checks.rs).
+        if backend == "gpu" && r["backend"].as_str().unwrap().contains("Vulkan") {
+            assert_eq!(r["build"]["checks_proven"], Value::Bool(true), "{r}");
+        }
     }
 }
 
 /// `--kernel` on the CPU backend is refused (exit 2), and a `WINGFARM_KERNEL` that names no kernel
-/// is a clear error before any kernel is built.
+/// or a `WINGFARM_SHADER_CHECKS` that names no setting is a clear error before any kernel is built.
 #[test]
 fn a_kernel_choice_the_backend_cannot_honour_is_refused() {
     let o = bench_sparrow("cpu", "1", &["--kernel", "lanes"], &[]);
@@ -139,6 +144,13 @@ fn a_kernel_choice_the_backend_cannot_honour_is_refused() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("WINGFARM_KERNEL=sideways: expected invocations or lanes"),
+        "{}",
+        stderr(&o)
+    );
+    let o = bench_sparrow("gpu", "1", &[], &[("WINGFARM_SHADER_CHECKS", "off")]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("WINGFARM_SHADER_CHECKS=off: expected on or proven"),
         "{}",
         stderr(&o)
     );

@@ -240,8 +240,19 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     );
     if let Some(b) = &report.build {
         o.push_str(&format!(
-            "kernel build: source {:.2} s, module {:.2} s, pipeline {:.2} s, buffers + calibration {:.2} s; pipeline cache {} B loaded, {} B from the driver\n",
-            b.source, b.module, b.pipeline, b.buffers_and_calibration, b.cache_loaded, b.cache_saved
+            "kernel build: source {:.2} s, proof {:.2} s, module {:.2} s, pipeline {:.2} s, buffers + calibration {:.2} s; pipeline cache {} B loaded, {} B from the driver; naga's run-time checks {}\n",
+            b.source,
+            b.proof,
+            b.module,
+            b.pipeline,
+            b.buffers_and_calibration,
+            b.cache_loaded,
+            b.cache_saved,
+            if b.checks_proven {
+                "proven unneeded, off"
+            } else {
+                "on"
+            }
         ));
     }
     o.push('\n');

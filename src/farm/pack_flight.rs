@@ -26,6 +26,9 @@ pub struct FeatherGroupPack {
     pub first: usize,
     pub last: usize,
     pub segments: usize,
+    /// The first feather's first vane segment: feather j's are `seg_first + (j − first)·segments`
+    /// onwards (checked when packed), so the kernels compute them from `j`.
+    pub seg_first: usize,
     pub spread_offset: f64,
     pub spread_terms: Vec<(usize, f64)>,
 }
@@ -204,6 +207,7 @@ pub fn pack_flight(flyer: &Flyer, aero: &AeroModel<f64>) -> Result<FlightPack, P
                     first: j,
                     last: j + 1,
                     segments: ft.seg_count,
+                    seg_first: ft.seg_start,
                     spread_offset: rule.offset,
                     spread_terms: rule.terms.clone(),
                 });
@@ -212,6 +216,9 @@ pub fn pack_flight(flyer: &Flyer, aero: &AeroModel<f64>) -> Result<FlightPack, P
         let g = groups.last().expect("pushed");
         if (g.body, g.set, g.segments) != (ft.body, ft.set, ft.seg_count) {
             return unsupported("a feather group mixing bodies, overlap sets or segment counts");
+        }
+        if ft.seg_start != g.seg_first + (j - g.first) * g.segments {
+            return unsupported("a feather group whose vane segments are not consecutive");
         }
     }
     if words.len() > MAX_AERO_WORDS {

@@ -75,6 +75,11 @@ pub struct BuildTimes {
     /// [`super::pipeline_cache`]).
     pub cache_loaded: usize,
     pub cache_saved: usize,
+    /// The proof that the kernel needs none of naga's run-time checks ([`super::checks`]): naga
+    /// parses the source once more, then the analysis.
+    pub proof: f64,
+    /// Whether the kernel was built without the run-time checks (proven unneeded).
+    pub checks_proven: bool,
 }
 
 /// What a flight batch reads back per candidate.
@@ -220,10 +225,34 @@ impl GpuBatch {
         let disk_cache = DiskPipelineCache::open(ctx, &source);
         times.cache_loaded = disk_cache.loaded;
         let clock = std::time::Instant::now();
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        let proven = ctx.prove_checks && super::checks::prove_source(&source).is_ok();
+        times.proof = clock.elapsed().as_secs_f64();
+        times.checks_proven = proven;
+        let clock = std::time::Instant::now();
+        let desc = wgpu::ShaderModuleDescriptor {
             label: Some("wingfarm batch"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
+        };
+        let module = if proven {
+            // SAFETY: `prove_source` showed every private, function and workgroup index in
+            // range and every integer divisor non-zero, for every entry point of this source; `prove_checks` holds only on Vulkan, whose required robust
+            // buffer access keeps buffer accesses inside their bindings (src/farm/gpu/checks.rs).
+            unsafe {
+                device.create_shader_module_trusted(
+                    desc,
+                    // The loop bounding stays: without it lavapipe's results change (the
+                    // sparrow's wingbeats end 0.7 mm from the f64 reference's at the median,
+                    // against 3 µm; cause not found), README "Kernel build".
+                    wgpu::ShaderRuntimeChecks {
+                        bounds_checks: false,
+                        int_div_checks: false,
+                        ..wgpu::ShaderRuntimeChecks::checked()
+                    },
+                )
+            }
+        } else {
+            device.create_shader_module(desc)
+        };
         times.module = clock.elapsed().as_secs_f64();
         let clock = std::time::Instant::now();
         let header_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -145,6 +145,23 @@ pub struct GpuContext {
     /// Whether the device has `Features::PIPELINE_CACHE` (requested whenever the adapter has it;
     /// see [`super::pipeline_cache`]).
     pub pipeline_cache: bool,
+    /// Whether kernels are built without naga's run-time checks where [`super::checks`] proves
+    /// them unneeded: on Vulkan adapters (whose required robust buffer access keeps buffer
+    /// accesses inside their bindings) unless `WINGFARM_SHADER_CHECKS=on`; see
+    /// [`shader_checks_from_env`].
+    pub prove_checks: bool,
+}
+
+/// `WINGFARM_SHADER_CHECKS`: `on` keeps naga's run-time checks in every kernel, `proven` (the
+/// default) drops them from kernels proven not to need them; `Ok(true)` for the latter.
+pub fn shader_checks_from_env() -> Result<bool, GpuError> {
+    match std::env::var("WINGFARM_SHADER_CHECKS").as_deref() {
+        Err(_) | Ok("proven") => Ok(true),
+        Ok("on") => Ok(false),
+        Ok(v) => Err(GpuError::Unsupported(format!(
+            "WINGFARM_SHADER_CHECKS={v}: expected on or proven"
+        ))),
+    }
 }
 
 impl GpuContext {
@@ -162,6 +179,7 @@ impl GpuContext {
     /// case-insensitive part of its name — or, without one, the most capable adapter.
     pub fn new(selector: Option<&str>) -> Result<Self, GpuError> {
         let chosen_kernel = Kernel::from_env()?;
+        let prove_checks = shader_checks_from_env()?;
         let all = adapters(false);
         if all.is_empty() {
             return Err(GpuError::NoAdapter);
@@ -207,8 +225,10 @@ impl GpuContext {
             adapter: info.name.clone(),
             reason: e.to_string(),
         })?;
+        let vulkan = info.backend == wgpu::Backend::Vulkan;
         let adapter = summary(index, &info);
         Ok(Self {
+            prove_checks: prove_checks && vulkan,
             kernel: chosen_kernel.unwrap_or_else(|| Kernel::for_adapter(&adapter)),
             adapter,
             device,

@@ -3,6 +3,7 @@
 //! ([`pipeline_cache`]).
 
 pub mod batch;
+pub mod checks;
 pub mod context;
 pub mod flight;
 pub mod pipeline_cache;

@@ -369,13 +369,14 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     }
     for g in &pack.groups {
         line!(
-            "        feather_aero_group_{}({}u, {}u, {}u, {}u, {}u);",
+            "        feather_aero_group_{}({}u, {}u, {}u, {}u, {}u, {}u);",
             g.segments,
             g.body,
             g.set,
             g.group,
             g.first,
-            g.last
+            g.last,
+            g.seg_first
         );
     }
     if lanes {
@@ -403,6 +404,18 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
         feather_aero_gather(w, pack);
     }
 
+    line!("fn feathers_update() {{");
+    for g in &pack.groups {
+        line!(
+            "    feathers_update_group({}u, {}u, {}u, {}u);",
+            g.first,
+            g.last,
+            g.seg_first,
+            g.segments
+        );
+    }
+    line!("}}");
+
     line!("fn after_step(t: f32, h: u32, dt: f32) {{");
     line!("    feathers_update();");
     line!("    kinematics();");
@@ -414,12 +427,13 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     line!("    var b2 = 0.0;");
     for g in &pack.groups {
         line!(
-            "    b2 += backward_speeds_group({}u, {}u, {}u, {}u, {}u);",
+            "    b2 += backward_speeds_group({}u, {}u, {}u, {}u, {}u, {}u);",
             g.body,
             g.group,
             g.first,
             g.last,
-            g.segments
+            g.segments,
+            g.seg_first
         );
     }
     line!("    objective_update(dt, vec2<f32>(tau_l, tau_r), is_upstroke(t, h), b2);");
@@ -433,7 +447,9 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
 /// instead of added to the body.
 fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
     macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
-    line!("fn feather_aero_group_{n}(body: u32, oset: u32, group: u32, first: u32, last: u32) {{");
+    line!(
+        "fn feather_aero_group_{n}(body: u32, oset: u32, group: u32, first: u32, last: u32, seg_first: u32) {{"
+    );
     line!("    let rot = kin_rot[body];");
     line!("    let com = BODIES[body].com;");
     let sums = |w: &mut String, indent: &str| {
@@ -448,7 +464,9 @@ fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
     }
     line!("        let f = feather_table[j];");
     line!("        let v = vane_of(f, spread[group], fs_twist[j], overlap[oset], rot, {n}u);");
-    line!("        let k0 = f.ids.x;");
+    // The feather's first vane segment (`f.ids.x`, computed: an index the kernel build can
+    // bound, src/farm/gpu/checks.rs).
+    line!("        let k0 = seg_first + (j - first) * {n}u;");
     if lanes {
         sums(w, "        ");
     }
