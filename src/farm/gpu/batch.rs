@@ -235,8 +235,9 @@ impl GpuBatch {
         };
         let module = if proven {
             // SAFETY: `prove_source` showed every private, function and workgroup index in
-            // range and every integer divisor non-zero, for every entry point of this source; `prove_checks` holds only on Vulkan, whose required robust
-            // buffer access keeps buffer accesses inside their bindings (src/farm/gpu/checks.rs).
+            // range and every integer divisor non-zero, for every entry point of this source;
+            // `prove_checks` holds only on Vulkan, whose required robust buffer access keeps
+            // buffer accesses inside their bindings (src/farm/gpu/checks.rs).
             unsafe {
                 device.create_shader_module_trusted(
                     desc,
