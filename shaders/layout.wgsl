@@ -69,7 +69,8 @@ struct Feather {
     _pad: f32,
     seg_compliance: array<vec4<f32>, 2>,  // 1/k_i per segment (MAX_FEATHER_SEGMENTS), rad/(N m)
     polar: vec4<u32>,         // word offsets of the lift and drag curves, 0, 0
-    ids: vec4<u32>,           // first segment, segments, alpha mode (0 tangent, 1 chord), 0
+    ids: vec4<u32>,           // first segment, segments, alpha mode (0 tangent, 1 chord), 0; only
+                              // the alpha mode is read (segments: from the feather's group)
 }
 
 // The flyer's constants are uniform buffers: llvmpipe loads a uniform buffer with a SIMD gather (a

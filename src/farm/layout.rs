@@ -253,7 +253,9 @@ pub struct FeatherGpu {
     /// Polar: (lift curve offset, drag curve offset, 0, 0) in the aero words (the curve block of
     /// `shaders/aero.wgsl` `curve_eval`, written by `pack_flight::curve_words`).
     pub polar: [u32; 4],
-    /// (first segment index, segments, α mode (0 tangent, 1 chord), 0).
+    /// (first segment index, segments, α mode (0 tangent, 1 chord), 0). The kernels read only the
+    /// α mode: they compute a feather's segments from its group (`FeatherGroupPack::seg_first`,
+    /// `segments`), which indices the kernel build can bound (src/farm/gpu/checks.rs).
     pub ids: [u32; 4],
 }
 
