@@ -50,6 +50,10 @@ fn step_batch_lanes(ids: LaneIds) {
     // Every lane has read the candidate's buffers before lane 0 overwrites them.
     storageBarrier();
     if (lane == 0u) { store_candidate(r); }
+    // A lane whose loops were cut (its published forces may be wrong) marks the candidate, after
+    // lane 0's store of its status.
+    storageBarrier();
+    if (loop_budget_spent()) { status[cand] = STATUS_LOOP_BUDGET; }
 }
 
 @compute @workgroup_size(LANES)

@@ -35,7 +35,7 @@ struct StepParams {
     dt: f32,
     t0: f32,                  // s (flight batches: each candidate's own clock, beat_clock0)
     capacity: u32,
-    _pad: u32,
+    loop_probe: u32,          // LOOP_PROBE (src/farm/layout.rs): loop_budget_spent's trip count
 }
 
 @group(0) @binding(0) var<uniform> model: ModelHeader;

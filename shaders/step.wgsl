@@ -6,8 +6,9 @@
 
 @group(0) @binding(7) var<storage, read_write> probe_out: array<f32>;
 // Steps each candidate has completed since its upload (diverged candidates stop counting). Some adapters cut long invocations short:
-// llvmpipe stops every loop of an invocation after a budget of loop iterations (about 65 k), so
-// the host checks this count and sizes its dispatches by calibration.
+// llvmpipe ends every loop of an invocation after a budget of loop iterations (65 535, shared by
+// all its loops), so the host sizes its dispatches by calibration, and every entry point that
+// steps ends with `loop_budget_spent`, which marks a candidate whose loops were cut.
 @group(0) @binding(8) var<storage, read_write> progress: array<u32>;
 
 var<private> q0: array<f32, MAX_NQ>;
@@ -99,6 +100,18 @@ fn run_steps() -> vec2<u32> {
     return vec2<u32>(done, diverged);
 }
 
+// Whether this invocation has spent its loop budget (llvmpipe: 65 535 iterations of all its loops
+// together, after which every loop ends after its current iteration, silently): a loop of
+// params.loop_probe (2) iterations, a trip count no compiler can unroll, completes only if the
+// budget was not spent before it. Called after the invocation's last loop, it tells whether any
+// of its loops may have been cut short (or, with one iteration left, none was: then the candidate
+// is run again needlessly, never kept wrongly).
+fn loop_budget_spent() -> bool {
+    var ran = 0u;
+    for (var i = 0u; i < params.loop_probe; i++) { ran++; }
+    return ran != params.loop_probe;
+}
+
 // Loads candidate `cand` at the dispatch's clock and scheme (a flight batch: the candidate's own).
 fn load_candidate() {
     clock0 = params.t0;
@@ -122,6 +135,7 @@ fn step_batch(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (status[cand] != STATUS_OK) { return; }
     load_candidate();
     store_candidate(run_steps());
+    if (loop_budget_spent()) { status[cand] = STATUS_LOOP_BUDGET; }
 }
 
 // Probe of the kinematics, force and dynamics stages at the stored state (parity tests): writes,

@@ -7,9 +7,11 @@
 mod common;
 
 use rand::{RngExt, SeedableRng};
-use wingfarm::farm::gpu::{GpuContext, Kernel};
+use wingfarm::farm::gpu::{BatchTimes, GpuContext, GpuFlight, Kernel};
+use wingfarm::farm::layout::TIMELINE_WINDOW_STEPS;
 use wingfarm::farm::{BatchEvaluator, BeatSetup, Precision, Score, ScoreStatus};
 use wingfarm::flight::RunOptions;
+use wingfarm::reference::Integrator;
 use wingfarm::scene::{Flight, load_flight};
 use wingfarm::wingbeat::{N_PARAMS, WingbeatParams};
 
@@ -201,6 +203,45 @@ fn whole_wingbeats_match(kernel: Kernel, n: usize) {
 #[test]
 fn batches_are_deterministic_and_contain_bad_candidates() {
     deterministic_and_contained(Kernel::Invocations, 70);
+}
+
+/// llvmpipe's loop budget (65 535 iterations of all an invocation's loops, after which each
+/// loop ends silently): a batch asked for dispatches longer than the budget holds is caught by
+/// the kernel's probe (`loop_budget_spent`) and run again in shorter dispatches, scoring bit for
+/// bit as in the calibrated dispatches; never what the cut loops left.
+#[test]
+fn a_batch_cut_by_the_loop_budget_is_run_again_and_scores_the_same() {
+    let Some(ctx) = context_with(Kernel::Invocations) else {
+        return;
+    };
+    let f = flight("eagle_cruise");
+    let opts = RunOptions::of_flight(&f);
+    let setup = BeatSetup::first_of_flight(&f, &opts);
+    let params = random_params(11, 8);
+    let mut gpu = GpuFlight::new(&ctx, &setup, params.len()).unwrap();
+    let calibrated = gpu.steps_per_dispatch(Integrator::Rk4);
+    let mut t = BatchTimes::default();
+    let a = gpu.evaluate(&setup, &params, &mut t).unwrap();
+    assert_eq!(t.loop_budget_reruns, 0, "the calibrated dispatches fit");
+    // The whole timeline window per dispatch. Where the calibration found it over budget (its
+    // one candidate at rest runs the same loops as these, or fewer), the guard must fire.
+    gpu.set_steps_per_dispatch(Integrator::Rk4, TIMELINE_WINDOW_STEPS as u32);
+    let mut t = BatchTimes::default();
+    let b = gpu.evaluate(&setup, &params, &mut t).unwrap();
+    eprintln!(
+        "calibrated {calibrated} steps per dispatch; asked {TIMELINE_WINDOW_STEPS}: {} reruns, then {}",
+        t.loop_budget_reruns,
+        gpu.steps_per_dispatch(Integrator::Rk4)
+    );
+    if calibrated < TIMELINE_WINDOW_STEPS as u32 {
+        assert!(t.loop_budget_reruns >= 1, "the overrun went unnoticed");
+    }
+    for (c, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!(x.is_ok(), "{c}: {:?}", x.status);
+        assert_eq!(x.energy.to_bits(), y.energy.to_bits(), "candidate {c}");
+        assert_eq!(x.end.q, y.end.q, "candidate {c}");
+        assert_eq!(x.end.v, y.end.v, "candidate {c}");
+    }
 }
 
 #[test]

@@ -102,7 +102,7 @@ fn shaders_validate_and_shared_structs_match() {
         &m,
         "StepParams",
         size_of::<StepParams>(),
-        offsets!(StepParams; n_candidates, steps, step0, integrator, dt, t0, capacity, _pad),
+        offsets!(StepParams; n_candidates, steps, step0, integrator, dt, t0, capacity, loop_probe),
     );
     let (flyer, pack) = eagle_flight();
     let m = flight_module_for(&flyer.model, Some(&pack));

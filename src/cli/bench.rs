@@ -118,6 +118,7 @@ fn diff(a: &BatchTimes, b: &BatchTimes) -> BatchTimes {
         host: a.host - b.host,
         dispatches: a.dispatches - b.dispatches,
         batches: a.batches - b.batches,
+        loop_budget_reruns: a.loop_budget_reruns - b.loop_budget_reruns,
     }
 }
 
@@ -248,10 +249,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             b.buffers_and_calibration,
             b.cache_loaded,
             b.cache_saved,
-            if b.checks_proven {
-                "proven unneeded, off"
-            } else {
-                "on"
+            match (b.checks_proven, b.loops_proven) {
+                (true, true) => "proven unneeded, off (loop bounding too)",
+                (true, false) => "proven unneeded, off (loop bounding kept)",
+                _ => "on",
             }
         ));
     }
@@ -271,6 +272,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             r.times.readback,
             r.times.host,
             r.times.dispatches
+        ));
+    }
+    let reruns: u64 = report.rows.iter().map(|r| r.times.loop_budget_reruns).sum();
+    if reruns > 0 {
+        o.push_str(&format!(
+            "{reruns} batches run again in shorter dispatches: their candidates ran out of the adapter's loop budget\n"
         ));
     }
     emit(&o)

@@ -93,6 +93,17 @@ pub const MOTION_CONSTANT: u32 = 3;
 pub const STATUS_OK: u32 = 0;
 pub const STATUS_DIVERGED: u32 = 1;
 pub const STATUS_INVALID: u32 = 2;
+/// The invocation ran out of the adapter's loop budget (llvmpipe's: [`LOOP_PROBE`]), so a loop
+/// of it was cut short and its results are not to be used.
+pub const STATUS_LOOP_BUDGET: u32 = 3;
+
+/// Iterations of the loop-budget probe that ends every step kernel (`loop_budget_spent` in
+/// shaders/step.wgsl). llvmpipe gives each invocation one budget of 65 535 loop iterations,
+/// shared by all its loops (gallivm's `LP_MAX_TGSI_LOOP_ITERATIONS`); once spent, every loop
+/// ends after its current iteration without a sign. A probe loop whose trip count comes from
+/// the dispatch's parameters (so no compiler can unroll it) runs all its iterations only if the
+/// budget was not spent by then.
+pub const LOOP_PROBE: u32 = 2;
 
 /// A mat3x3<f32> as WGSL stores it: three columns padded to vec4.
 pub type Mat3Gpu = [[f32; 4]; 3];
@@ -214,7 +225,8 @@ pub struct StepParams {
     pub t0: f32,
     /// Candidates the buffers hold (stride of the feature-major feather state).
     pub capacity: u32,
-    pub _pad: u32,
+    /// Iterations of the loop-budget probe: [`LOOP_PROBE`].
+    pub loop_probe: u32,
 }
 
 /// One feather of a flight batch (src/aero/feathers.rs `Feather`), body frame of its link.
@@ -280,6 +292,7 @@ pub fn wgsl_prelude(workgroup_size: u32) -> String {
          const STATUS_OK: u32 = {STATUS_OK}u;\n\
          const STATUS_DIVERGED: u32 = {STATUS_DIVERGED}u;\n\
          const STATUS_INVALID: u32 = {STATUS_INVALID}u;\n\
+         const STATUS_LOOP_BUDGET: u32 = {STATUS_LOOP_BUDGET}u;\n\
          const RUNAWAY_POSITION: f32 = {RUNAWAY_POSITION:?};\n\
          const RUNAWAY_VELOCITY: f32 = {RUNAWAY_VELOCITY:?};\n\
          const MAX_FEATHER_SEGMENTS: u32 = {MAX_FEATHER_SEGMENTS}u;\n\

@@ -11,9 +11,9 @@ use super::context::{GpuContext, GpuError, Kernel};
 use super::pipeline_cache::DiskPipelineCache;
 use super::shaders::batch_module_source_with;
 use crate::farm::layout::{
-    BEAT_STRIDE, FeatherGpu, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
-    MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_OK, StepParams, TIMELINE_STRIDE, TIMELINE_WINDOW_STEPS,
-    TIMELINE_WINDOW_WORDS, pack_model,
+    BEAT_STRIDE, FeatherGpu, LOOP_PROBE, MAX_AERO_WORDS, MAX_BODIES, MAX_FEATHERS, MAX_NQ, MAX_NV,
+    MAX_TIMELINES, OBJECTIVE_STRIDE, STATUS_LOOP_BUDGET, STATUS_OK, StepParams, TIMELINE_STRIDE,
+    TIMELINE_WINDOW_STEPS, TIMELINE_WINDOW_WORDS, pack_model,
 };
 use crate::farm::pack_flight::FlightPack;
 use crate::model::Model;
@@ -78,8 +78,11 @@ pub struct BuildTimes {
     /// The proof that the kernel needs none of naga's run-time checks ([`super::checks`]): naga
     /// parses the source once more, then the analysis.
     pub proof: f64,
-    /// Whether the kernel was built without the run-time checks (proven unneeded).
+    /// Whether the kernel was built without naga's index checks and division guards (proven
+    /// unneeded).
     pub checks_proven: bool,
+    /// Whether it was built without naga's loop bounding too (every loop proven to end).
+    pub loops_proven: bool,
 }
 
 /// What a flight batch reads back per candidate.
@@ -225,9 +228,16 @@ impl GpuBatch {
         let disk_cache = DiskPipelineCache::open(ctx, &source);
         times.cache_loaded = disk_cache.loaded;
         let clock = std::time::Instant::now();
-        let proven = ctx.prove_checks && super::checks::prove_source(&source).is_ok();
+        let proof = if ctx.prove_checks {
+            super::checks::prove_source(&source).ok()
+        } else {
+            None
+        };
+        let proven = proof.is_some();
+        let loops_proven = proof.is_some_and(|p| p.unbounded_loops == 0);
         times.proof = clock.elapsed().as_secs_f64();
         times.checks_proven = proven;
+        times.loops_proven = loops_proven;
         let clock = std::time::Instant::now();
         let desc = wgpu::ShaderModuleDescriptor {
             label: Some("wingfarm batch"),
@@ -235,18 +245,17 @@ impl GpuBatch {
         };
         let module = if proven {
             // SAFETY: `prove_source` showed every private, function and workgroup index in
-            // range and every integer divisor non-zero, for every entry point of this source;
-            // `prove_checks` holds only on Vulkan, whose required robust buffer access keeps
-            // buffer accesses inside their bindings (src/farm/gpu/checks.rs).
+            // range and every integer divisor non-zero, for every entry point of this source,
+            // and, where the loop bounding goes too, every loop that can run a counted loop,
+            // which ends; `prove_checks` holds only on Vulkan, whose required robust buffer
+            // access keeps buffer accesses inside their bindings (src/farm/gpu/checks.rs).
             unsafe {
                 device.create_shader_module_trusted(
                     desc,
-                    // The loop bounding stays: without it lavapipe's results change (the
-                    // sparrow's wingbeats end 0.7 mm from the f64 reference's at the median,
-                    // against 3 µm; cause not found), README "Kernel build".
                     wgpu::ShaderRuntimeChecks {
                         bounds_checks: false,
                         int_div_checks: false,
+                        force_loop_bounding: !loops_proven,
                         ..wgpu::ShaderRuntimeChecks::checked()
                     },
                 )
@@ -488,10 +497,16 @@ impl GpuBatch {
             };
             self.dispatch_steps(1, asked, 0, 1e-7, 0.0, integrator);
             let done = self.read_u32(&self.progress, 1)?[0];
-            self.max_steps[k] = if done >= asked {
-                asked
-            } else {
+            let cut = self.read_u32(&self.status, 1)?[0] == STATUS_LOOP_BUDGET;
+            // Cut by the loop budget, the last step counted may itself have been cut short (the
+            // outer loop ends with the inner ones): half of what it completed. Not cut, all it
+            // was asked. A batch whose candidates take more loop iterations per step than this
+            // one at rest (lanes of one SIMD group that branch apart run both branches) is still
+            // caught by its own probe, and `run_until` then asks for fewer steps.
+            self.max_steps[k] = if cut || done < asked {
                 (done / 2).max(1)
+            } else {
+                asked
             };
         }
         Ok(())
@@ -511,6 +526,30 @@ impl GpuBatch {
             .copied()
             .unwrap_or(0)
             .min(window)
+    }
+
+    /// Sets the steps per dispatch for `integrator` (at least 1), overriding the calibration:
+    /// for tests of the loop-budget guard. A run that then overruns the adapter's loop budget
+    /// fails with [`GpuError::LoopBudget`] rather than return what the cut loops left.
+    pub fn set_max_steps_per_dispatch(&mut self, integrator: Integrator, steps: u32) {
+        if let Some(m) = self.max_steps.get_mut(integrator as usize) {
+            *m = steps.max(1);
+        }
+    }
+
+    /// Halves the steps per dispatch for `integrator` after a run failed with
+    /// [`GpuError::LoopBudget`]; false if it is 1 already (nothing smaller to try).
+    pub fn halve_steps_per_dispatch(&mut self, integrator: Integrator) -> bool {
+        // Half of what a dispatch asked (the timeline window may cap the calibrated figure).
+        let used = self.max_steps_per_dispatch(integrator);
+        let Some(m) = self.max_steps.get_mut(integrator as usize) else {
+            return false;
+        };
+        if used <= 1 {
+            return false;
+        }
+        *m = used / 2;
+        true
     }
 
     /// Candidates the batch holds.
@@ -616,7 +655,7 @@ impl GpuBatch {
                 dt,
                 t0,
                 capacity: self.capacity as u32,
-                _pad: 0,
+                loop_probe: LOOP_PROBE,
             },
         );
     }
@@ -670,6 +709,12 @@ impl GpuBatch {
         }
         let progress = self.read_u32(&self.progress, n)?;
         let status = self.read_u32(&self.status, n)?;
+        if let Some(c) = status.iter().position(|&s| s == STATUS_LOOP_BUDGET) {
+            return Err(GpuError::LoopBudget {
+                candidate: c,
+                steps_per_dispatch: per,
+            });
+        }
         for c in 0..n {
             let asked = expected(c).min(steps);
             if status[c] == STATUS_OK && progress[c] != asked {

@@ -6,7 +6,7 @@
 //! vector or matrix with a clamp (`Restrict`), (2) every integer division and remainder against
 //! a zero divisor and `i32::MIN / -1`, and (3) every loop with a counter that ends it after 2⁶⁴
 //! iterations. [`prove`] shows, for every entry point of a module, that (1) and (2) cannot
-//! happen; the loop bounding stays (without it lavapipe's results change, README "Kernel build"):
+//! happen, and counts the loops that (3) is not needed for:
 //!
 //! 1. **Indices.** An abstract interpretation of the entry point with integer intervals, every
 //!    call analysed with its own arguments (the generated schedule passes body, feather and
@@ -19,6 +19,12 @@
 //!    leave it (wgpu leaves them unchecked already where `robustBufferAccess2` is present).
 //! 2. **Divisions.** Every integer divisor's interval excludes 0 (and −1 where the dividend can
 //!    be `i32::MIN`).
+//! 3. **Loops.** Every loop the analysis reaches is a counted loop (a `for` over a local
+//!    counter that only its continuing block changes, by a step the guard's bound leaves room
+//!    for: [`counted_loop`]), which ends; [`Proven::unbounded_loops`] counts those that are not,
+//!    and a module with one keeps the loop bounding. (The loop bounding once seemed to change
+//!    lavapipe's results; the cause was llvmpipe's loop budget, which a dispatch sized for the
+//!    bounded kernel's calibration overran: shaders/step.wgsl `loop_budget_spent`.)
 //!
 //! What cannot be proven is reported ([`Unproven`], with the function and source line) and the
 //! kernel is then built with the checks, as before. The proof is conservative: private globals,
@@ -39,6 +45,10 @@ pub struct Proven {
     pub indices: usize,
     /// Distinct integer divisions and remainders.
     pub divisions: usize,
+    /// Loops of the module's functions proven to end ([`counted_loop`]).
+    pub loops: usize,
+    /// Loops not proven to end: where there is one, the module keeps naga's loop bounding.
+    pub unbounded_loops: usize,
 }
 
 /// Why a module keeps its run-time checks: the first construct the proof could not bound.
@@ -85,6 +95,8 @@ pub fn prove(module: &Module, info: &ModuleInfo, source: &str) -> Result<Proven,
         source,
         indices: HashSet::new(),
         divisions: HashSet::new(),
+        loops_ended: HashSet::new(),
+        loops_open: HashSet::new(),
     };
     for (i, ep) in module.entry_points.iter().enumerate() {
         let fi = info.get_entry_point(i);
@@ -94,6 +106,118 @@ pub fn prove(module: &Module, info: &ModuleInfo, source: &str) -> Result<Proven,
     Ok(Proven {
         indices: p.indices.len(),
         divisions: p.divisions.len(),
+        loops: p.loops_ended.difference(&p.loops_open).count(),
+        unbounded_loops: p.loops_open.len(),
+    })
+}
+
+/// A counted loop: its counter grows by `step` per pass while `counter < bound`.
+struct Counted {
+    step: i64,
+    /// The guard's bound (evaluated at every pass).
+    bound: Handle<E>,
+    /// The counter type's largest value.
+    max: i64,
+}
+
+/// The loop (`body`, `continuing`, no `break if`) as a counted loop, if it is one: its body
+/// begins (after `Emit`s) with `if (i < b) {} else { break; }` or `if (i >= b) { break; }` on a
+/// local `u32` or `i32` counter `i` (what naga makes of `for (…; i < b; i++)`), its continuing
+/// block is exactly `i = i + c` with a literal or constant c ≥ 1, and nothing else in the loop stores to `i`
+/// or passes its address to a call. Such a loop ends if `i + c` cannot wrap: every pass that
+/// does not leave has i < b, so i + c ≤ b − 1 + c, within the type when b ≤ max − c + 1 (always
+/// for c = 1); i then grows by c per pass until i ≥ b. (`continue` goes through the continuing
+/// block, `break` and `return` only end it sooner; WGSL has no recursion.)
+fn counted_loop(
+    module: &Module,
+    f: &Function,
+    body: &Block,
+    continuing: &Block,
+) -> Option<Counted> {
+    let local = |h: Handle<E>| match f.expressions[h] {
+        E::LocalVariable(v) => Some(v),
+        _ => None,
+    };
+    let load_of = |h: Handle<E>| match f.expressions[h] {
+        E::Load { pointer } => local(pointer),
+        _ => None,
+    };
+    let is_break = |b: &Block| matches!(b.iter().collect::<Vec<_>>()[..], [S::Break]);
+    let mut head = body.iter().filter(|s| !matches!(s, S::Emit(_)));
+    let Some(S::If {
+        condition,
+        accept,
+        reject,
+    }) = head.next()
+    else {
+        return None;
+    };
+    let E::Binary { op, left, right } = f.expressions[*condition] else {
+        return None;
+    };
+    let guarded = match op {
+        Bin::Less => accept.is_empty() && is_break(reject),
+        Bin::GreaterEqual => is_break(accept) && reject.is_empty(),
+        _ => false,
+    };
+    let counter = load_of(left).filter(|_| guarded)?;
+    let max = match module.types[f.local_variables[counter].ty].inner {
+        TypeInner::Scalar(s) if s.width == 4 && s.kind == ScalarKind::Uint => u32::MAX as i64,
+        TypeInner::Scalar(s) if s.width == 4 && s.kind == ScalarKind::Sint => i32::MAX as i64,
+        _ => return None,
+    };
+    // The continuing block: exactly `counter = counter + c`.
+    let mut cont = continuing.iter().filter(|s| !matches!(s, S::Emit(_)));
+    let (Some(S::Store { pointer, value }), None) = (cont.next(), cont.next()) else {
+        return None;
+    };
+    let E::Binary {
+        op: Bin::Add,
+        left: l,
+        right: r,
+    } = f.expressions[*value]
+    else {
+        return None;
+    };
+    let literal = match f.expressions[r] {
+        E::Literal(l) => l,
+        E::Constant(c) => match module.global_expressions[module.constants[c].init] {
+            E::Literal(l) => l,
+            _ => return None,
+        },
+        _ => return None,
+    };
+    let step = match literal {
+        Literal::U32(c) => c as i64,
+        Literal::I32(c) => c as i64,
+        _ => return None,
+    };
+    let ok = local(*pointer) == Some(counter)
+        && load_of(l) == Some(counter)
+        && step >= 1
+        && !touches(f, body, counter);
+    ok.then_some(Counted {
+        step,
+        bound: right,
+        max,
+    })
+}
+
+/// Whether `block` stores to the local `v` or passes its address to a call (nested blocks and
+/// loops included).
+fn touches(f: &Function, block: &Block, v: Handle<naga::LocalVariable>) -> bool {
+    let is_v = |h: Handle<E>| matches!(f.expressions[h], E::LocalVariable(x) if x == v);
+    block.iter().any(|st| match st {
+        S::Store { pointer, .. } => is_v(*pointer),
+        S::Call { arguments, .. } => arguments.iter().any(|&a| is_v(a)),
+        S::Atomic { pointer, .. } => is_v(*pointer),
+        S::Block(b) => touches(f, b, v),
+        S::If { accept, reject, .. } => touches(f, accept, v) || touches(f, reject, v),
+        S::Switch { cases, .. } => cases.iter().any(|c| touches(f, &c.body, v)),
+        S::Loop {
+            body, continuing, ..
+        } => touches(f, body, v) || touches(f, continuing, v),
+        _ => false,
     })
 }
 
@@ -245,6 +369,10 @@ struct Prover<'a> {
     /// (function address, expression index) proven, for the counts.
     indices: HashSet<(usize, usize)>,
     divisions: HashSet<(usize, usize)>,
+    /// (function address, loop statement address) of the loops analysed: proven to end
+    /// ([`counted_loop`]) in every call, and not proven in some call.
+    loops_ended: HashSet<(usize, usize)>,
+    loops_open: HashSet<(usize, usize)>,
 }
 
 /// At most this many passes over a loop before the analysis gives up (widening makes every
@@ -732,7 +860,32 @@ impl<'a> Prover<'a> {
                     if break_if.is_some() {
                         return Err(self.unsupported(fr, "a loop with `break if`"));
                     }
-                    match self.fixpoint(fr, body, continuing, locals)? {
+                    let after = self.fixpoint(fr, body, continuing, locals)?;
+                    // Whether it ends: a counted loop whose bound (its value over every pass,
+                    // from the fixpoint's last pass) leaves the counter room for its step.
+                    let ends = match counted_loop(self.module, fr.f, body, continuing) {
+                        Some(c) if c.step == 1 => true,
+                        Some(c) => {
+                            // Emitted: its value at the last pass; else a literal, constant or
+                            // argument, which reads no local.
+                            let b = match fr.vals[c.bound.index()] {
+                                Some(v) => v,
+                                None if fr.f.expressions[c.bound].needs_pre_emit() => {
+                                    self.eval(fr, &[], c.bound)?
+                                }
+                                None => Val::Other,
+                            };
+                            matches!(b, Val::Int(b) if b.hi <= c.max - c.step + 1)
+                        }
+                        None => false,
+                    };
+                    let key = Self::key(fr, stmt as *const S as usize);
+                    if ends {
+                        self.loops_ended.insert(key);
+                    } else {
+                        self.loops_open.insert(key);
+                    }
+                    match after {
                         Some(l) => locals = l,
                         None => return Ok(flow),
                     }
@@ -1043,7 +1196,8 @@ mod tests {
         let ibis = load("bald_ibis");
         let skeleton =
             batch_module_source_with(&ibis.model, None, 8, Kernel::Invocations).expect("source");
-        prove_source(&skeleton).unwrap_or_else(|e| panic!("bald ibis skeleton: {e}"));
+        let p = prove_source(&skeleton).unwrap_or_else(|e| panic!("bald ibis skeleton: {e}"));
+        assert_eq!(p.unbounded_loops, 0, "bald ibis skeleton: {p:?}");
         for bird in ["eagle", "raven", "sparrow"] {
             let flyer = load(bird);
             let pack = crate::farm::pack_flight::pack_flyer(&flyer).expect("bird packs");
@@ -1053,15 +1207,77 @@ mod tests {
                         .expect("source");
                 let p = prove_source(&src).unwrap_or_else(|e| panic!("{bird}: {e}"));
                 assert!(p.indices > 100, "{bird}: {p:?}");
+                assert!(p.loops > 10 && p.unbounded_loops == 0, "{bird}: {p:?}");
             }
             let skeleton = batch_module_source_with(&flyer.model, None, 8, Kernel::Invocations)
                 .expect("source");
-            prove_source(&skeleton).unwrap_or_else(|e| panic!("{bird} skeleton: {e}"));
+            let p = prove_source(&skeleton).unwrap_or_else(|e| panic!("{bird} skeleton: {e}"));
+            assert_eq!(p.unbounded_loops, 0, "{bird} skeleton: {p:?}");
             // The workgroup kernel: its lane (a private global, any u32) only picks a lane's
             // first feather modulo LANES, and the loop's guard bounds the rest.
             let lanes = batch_module_source_with(&flyer.model, Some(&pack), 8, Kernel::Lanes)
                 .expect("source");
-            prove_source(&lanes).unwrap_or_else(|e| panic!("{bird} lanes: {e}"));
+            let p = prove_source(&lanes).unwrap_or_else(|e| panic!("{bird} lanes: {e}"));
+            assert_eq!(p.unbounded_loops, 0, "{bird} lanes: {p:?}");
         }
+    }
+
+    /// (loops proven to end, loops not) of `body`.
+    fn loops(decls: &str, body: &str) -> (usize, usize) {
+        let p = proof(decls, body).expect("indices proven");
+        (p.loops, p.unbounded_loops)
+    }
+
+    #[test]
+    fn counted_loops_are_proven_to_end_and_others_are_not() {
+        // `for` with `i++` under any bound, u32 or i32, nested too; `if (i >= b) { break; }`.
+        assert_eq!(
+            loops("", "for (var i = 0u; i < n; i++) { a[i % 4u] = 0.0; }"),
+            (1, 0)
+        );
+        let body =
+            "for (var i = 0; i < i32(n); i++) { for (var j = 0u; j < 4u; j++) { a[j] = 0.0; } }";
+        assert_eq!(loops("", body), (2, 0));
+        let body =
+            "var i = 0u; loop { if (i >= n) { break; } a[i % 4u] = 0.0; continuing { i++; } }";
+        assert_eq!(loops("", body), (1, 0));
+        // A bare `loop` (its break elsewhere), a decrement, a counter reset in the body or
+        // written through its address: not proven.
+        let body = "var i = 0u; loop { if (i >= 4u) { break; } i++; a[i % 4u] = 0.0; }";
+        assert_eq!(loops("", body), (0, 1));
+        // A step of 2: proven where the bound leaves room for it (i < 4u), not under any u32.
+        assert_eq!(
+            loops("", "for (var i = 0u; i < 4u; i += 2u) { a[i] = 0.0; }"),
+            (1, 0)
+        );
+        assert_eq!(
+            loops("", "for (var i = 0u; i < n; i += 2u) { a[i % 4u] = 0.0; }"),
+            (0, 1)
+        );
+        assert_eq!(
+            loops("", "for (var i = 4u; i > 0u; i--) { a[i % 4u] = 0.0; }"),
+            (0, 1)
+        );
+        assert_eq!(
+            loops("", "for (var i = 0u; i < 4u; i++) { a[i] = 0.0; i = 0u; }"),
+            (0, 1)
+        );
+        let f = "fn z(p: ptr<function, u32>) { *p = 0u; }";
+        assert_eq!(
+            loops(
+                f,
+                "for (var i = 0u; i < 4u; i++) { z(&i); a[i % 4u] = 0.0; }"
+            ),
+            (0, 1)
+        );
+        // A loop in a function counts once, however often it is called; one in a branch that
+        // never runs, or in a function never called, does not count (it cannot run).
+        let f = "fn g() { for (var i = 0u; i < 4u; i++) { a[i] = 0.0; } }";
+        assert_eq!(loops(f, "g(); g();"), (1, 0));
+        assert_eq!(loops(f, "if (false) { loop { a[0] = 0.0; } }"), (0, 0));
+        // The step's room is checked in every call: `h(4u)` proves, `h(n)` does not.
+        let f = "fn h(b: u32) { for (var i = 0u; i < b; i += 3u) { a[i % 4u] = 0.0; } }";
+        assert_eq!(loops(f, "h(4u);"), (1, 0));
+        assert_eq!(loops(f, "h(4u); h(n);"), (0, 1));
     }
 }

@@ -46,6 +46,13 @@ pub enum GpuError {
         done: u32,
         asked: u32,
     },
+    #[error(
+        "candidate {candidate} ran out of the adapter's loop budget in a dispatch of {steps_per_dispatch} steps (its loops were cut short: results discarded); use fewer steps per dispatch"
+    )]
+    LoopBudget {
+        candidate: usize,
+        steps_per_dispatch: u32,
+    },
     #[error("not supported on the GPU backend: {0}")]
     Unsupported(String),
     #[error("GPU readback failed: {0}")]

@@ -70,6 +70,9 @@ pub struct BatchTimes {
     pub dispatches: u64,
     /// Device batches (each a sequence of dispatches over the same candidates).
     pub batches: u64,
+    /// Batches run again with fewer steps per dispatch because a candidate ran out of the
+    /// adapter's loop budget ([`GpuError::LoopBudget`]).
+    pub loop_budget_reruns: u64,
 }
 
 /// The kernels integrate with semi-implicit Euler or RK4 only (the integrator codes of
@@ -104,6 +107,18 @@ impl GpuFlight {
             mech: Mechanism::new(model),
             kin: Kinematics::new(model.bodies.len()),
         })
+    }
+
+    /// Most steps per dispatch for `integrator` ([`GpuBatch::max_steps_per_dispatch`]).
+    pub fn steps_per_dispatch(&self, integrator: Integrator) -> u32 {
+        self.batch.max_steps_per_dispatch(integrator)
+    }
+
+    /// Overrides the calibrated steps per dispatch ([`GpuBatch::set_max_steps_per_dispatch`]):
+    /// for tests of the loop-budget guard, which then runs a cut batch again in dispatches of
+    /// half as many steps.
+    pub fn set_steps_per_dispatch(&mut self, integrator: Integrator, steps: u32) {
+        self.batch.set_max_steps_per_dispatch(integrator, steps);
     }
 
     /// Where the build of these kernels went.
@@ -282,8 +297,6 @@ impl GpuFlight {
             })
             .collect();
         let n = cands.len();
-        self.batch.upload(&starts, None);
-        self.batch.upload_flight(&words, timelines);
         let c32 = |v: &Vec<f64>| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
         let feathers: Vec<Option<(Vec<f32>, Vec<f32>)>> = cands
             .iter()
@@ -293,21 +306,40 @@ impl GpuFlight {
                     .map(|f| (c32(&f.bend), c32(&f.twist)))
             })
             .collect();
-        self.batch
-            .reset_flight_each(n, &|c| feathers[c].as_ref().map(|(b, t)| (&b[..], &t[..])));
+        self.batch.upload_flight(&words, timelines);
         times.upload += clock.elapsed().as_secs_f64();
+        loop {
+            let clock = std::time::Instant::now();
+            self.batch.upload(&starts, None);
+            self.batch
+                .reset_flight_each(n, &|c| feathers[c].as_ref().map(|(b, t)| (&b[..], &t[..])));
+            times.upload += clock.elapsed().as_secs_f64();
 
-        let clock = std::time::Instant::now();
-        times.dispatches += self.batch.run_until(
-            n,
-            max_steps as u32,
-            dt as f32,
-            0.0, // each candidate's clock is its own (BEAT_CLOCK0)
-            integrator,
-            STEPS_PER_DISPATCH,
-            &|c| steps[c] as u32,
-        )? as u64;
-        times.dispatch += clock.elapsed().as_secs_f64();
+            let clock = std::time::Instant::now();
+            let run = self.batch.run_until(
+                n,
+                max_steps as u32,
+                dt as f32,
+                0.0, // each candidate's clock is its own (BEAT_CLOCK0)
+                integrator,
+                STEPS_PER_DISPATCH,
+                &|c| steps[c] as u32,
+            );
+            times.dispatch += clock.elapsed().as_secs_f64();
+            match run {
+                // Cut short by the loop budget: the whole batch again from its start, in shorter
+                // dispatches (the calibration's candidate at rest took fewer loop iterations).
+                Err(GpuError::LoopBudget { .. })
+                    if self.batch.halve_steps_per_dispatch(integrator) =>
+                {
+                    times.loop_budget_reruns += 1;
+                }
+                run => {
+                    times.dispatches += run? as u64;
+                    break;
+                }
+            }
+        }
 
         let clock = std::time::Instant::now();
         let back = self.batch.download_flight(n, 0.0)?;
