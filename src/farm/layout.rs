@@ -93,8 +93,8 @@ pub const MOTION_CONSTANT: u32 = 3;
 pub const STATUS_OK: u32 = 0;
 pub const STATUS_DIVERGED: u32 = 1;
 pub const STATUS_INVALID: u32 = 2;
-/// The invocation ran out of the adapter's loop budget (llvmpipe's: [`LOOP_PROBE`]), so a loop
-/// of it was cut short and its results are not to be used.
+/// The invocation ran out of the adapter's loop budget (llvmpipe's; found by the probe of
+/// [`LOOP_PROBE`] iterations), so a loop of it was cut short and its results are not to be used.
 pub const STATUS_LOOP_BUDGET: u32 = 3;
 
 /// Iterations of the loop-budget probe that ends every step kernel (`loop_budget_spent` in

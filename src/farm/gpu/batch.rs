@@ -542,13 +542,10 @@ impl GpuBatch {
     pub fn halve_steps_per_dispatch(&mut self, integrator: Integrator) -> bool {
         // Half of what a dispatch asked (the timeline window may cap the calibrated figure).
         let used = self.max_steps_per_dispatch(integrator);
-        let Some(m) = self.max_steps.get_mut(integrator as usize) else {
-            return false;
-        };
         if used <= 1 {
             return false;
         }
-        *m = used / 2;
+        self.set_max_steps_per_dispatch(integrator, used / 2);
         true
     }
 
