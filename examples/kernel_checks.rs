@@ -7,7 +7,9 @@
 //! this never makes).
 //!
 //! `cargo run --release --example kernel_checks -- scenes/birds/eagle.toml [ROUNDS]` (default 2
-//! rounds of every variant, in turn, on the first adapter).
+//! rounds of every variant, in turn, on the first adapter). Given a `.wgsl` file instead of a
+//! bird (e.g. the `kernel.wgsl` that `examples/kernel_spirv` writes, edited by hand to see what a
+//! part of the kernel costs the build), it builds that.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -22,16 +24,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .ok_or("usage: kernel_checks BIRD.toml [ROUNDS]")?,
     );
     let rounds: usize = args.next().map(|r| r.parse()).transpose()?.unwrap_or(2);
-    let flyer = wingfarm::scene::load_flyer(&bird)?;
-    let pack = pack_flyer(&flyer)?;
     let ctx = GpuContext::new(None)?;
-    // The kernel `GpuBatch` builds on this adapter (its workgroup size included).
-    let source = batch_module_source_with(
-        &flyer.model,
-        Some(&pack),
-        ctx.workgroup_size(),
-        wingfarm::farm::gpu::Kernel::Invocations,
-    )?;
+    let source = if bird.extension().is_some_and(|e| e == "wgsl") {
+        std::fs::read_to_string(&bird)?
+    } else {
+        let flyer = wingfarm::scene::load_flyer(&bird)?;
+        let pack = pack_flyer(&flyer)?;
+        // The kernel `GpuBatch` builds on this adapter (its workgroup size included).
+        batch_module_source_with(
+            &flyer.model,
+            Some(&pack),
+            ctx.workgroup_size(),
+            wingfarm::farm::gpu::Kernel::Invocations,
+        )?
+    };
     println!("{} on {}", bird.display(), ctx.adapter.name);
     let checked = wgpu::ShaderRuntimeChecks::checked();
     let variants = [

@@ -123,7 +123,7 @@ fn vane_of(f: Feather, sigma: f32, phi: f32, s_over: f32, rot: mat3x3<f32>, nseg
         fr.trailing * f.vane_offset, f.ids.z == 1u);
 }
 
-fn vane_segment(body: u32, rot: mat3x3<f32>, com: vec3<f32>, v: Vane, f: Feather, theta: f32, root: vec3<f32>) -> VaneSegment {
+fn vane_segment(body: BodyFrame, rot: mat3x3<f32>, com: vec3<f32>, v: Vane, f: Feather, theta: f32, root: vec3<f32>) -> VaneSegment {
     let cs = cos(theta);
     let sn = sin(theta);
     let e = v.frame.shaft * cs + v.frame.normal * sn;

@@ -2,8 +2,9 @@
 // update and the backward speeds b_j. Mirrors src/aero/feathers.rs (`feather_frames`,
 // `FeatherState::update`) and `AeroForces::backward_speeds` in src/aero/mod.rs.
 //
-// The generated schedule calls the per-group functions with the group's body, overlap set, spread
-// group, feather range and segment count as literals (feathers of a group share all of them).
+// The generated schedule calls the per-group functions in loops over the feather groups, with
+// the group's body frame, overlap set, spread group, feather range and first segment read from
+// its group table and the segment count as a literal (feathers of a group share all of them).
 
 struct FeatherFrame {
     shaft: vec3<f32>,     // e
@@ -42,10 +43,19 @@ fn store_feathers(with_eq: bool) {
     }
 }
 
-fn point_world(i: u32, p: vec3<f32>) -> vec3<f32> { return kin_pos[i] + kin_rot[i] * p; }
-fn point_velocity_world(i: u32, p: vec3<f32>) -> vec3<f32> {
-    let vb = kin_vel[i];
-    return kin_rot[i] * (vb.lin + cross(vb.ang, p));
+// A feather group's body, copied out of the kinematics by the generated `body_frame(i)` with a
+// literal index per body: the groups are looped over, but the kinematics arrays are never
+// indexed at run time (which would take them out of registers on llvmpipe).
+struct BodyFrame {
+    rot: mat3x3<f32>,  // body -> world
+    pos: vec3<f32>,    // body origin, world, m
+    vel: Motion,       // spatial velocity, body coords
+    com: vec3<f32>,    // centre of mass, body frame, m
+}
+
+fn point_world(b: BodyFrame, p: vec3<f32>) -> vec3<f32> { return b.pos + b.rot * p; }
+fn point_velocity_world(b: BodyFrame, p: vec3<f32>) -> vec3<f32> {
+    return b.rot * (b.vel.lin + cross(b.vel.ang, p));
 }
 
 // psi = psi_fold + dpsi sigma; chi = chi_fold + dchi sigma - side phi;
@@ -61,7 +71,7 @@ fn feather_frame(f: Feather, sigma: f32, phi: f32) -> FeatherFrame {
 
 // The overlap sets' polygon areas: quad (r_prev, r_j, t_j, t_prev) of consecutive feathers of a
 // set has the vector area 1/2 (t_j - r_prev) x (t_prev - r_j) (world frame).
-fn feather_frames_group(body: u32, oset: u32, group: u32, first: u32, last: u32) {
+fn feather_frames_group(body: BodyFrame, oset: u32, group: u32, first: u32, last: u32) {
     let sigma = spread[group];
     for (var j = first; j < last; j++) {
         let f = feather_table[j];
@@ -101,9 +111,9 @@ fn feathers_update_group(first: u32, last: u32, seg_first: u32, nseg: u32) {
 
 // Sum of b_j^2 over a group, b_j = max(0, (u - wind) . e_end): the speed at which the tip segment's
 // centre moves backward along its own shaft through the air.
-fn backward_speeds_group(body: u32, group: u32, first: u32, last: u32, nseg: u32, seg_first: u32) -> f32 {
+fn backward_speeds_group(body: BodyFrame, group: u32, first: u32, last: u32, nseg: u32, seg_first: u32) -> f32 {
     let sigma = spread[group];
-    let rot = kin_rot[body];
+    let rot = body.rot;
     var sum = 0.0;
     for (var j = first; j < last; j++) {
         let f = feather_table[j];

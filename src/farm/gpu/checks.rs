@@ -113,6 +113,7 @@ pub fn prove(module: &Module, info: &ModuleInfo, source: &str) -> Result<Proven,
 
 /// A counted loop: its counter grows by `step` per pass while `counter < bound`.
 struct Counted {
+    counter: Handle<naga::LocalVariable>,
     step: i64,
     /// The guard's bound (evaluated at every pass).
     bound: Handle<E>,
@@ -197,6 +198,7 @@ fn counted_loop(
         && step >= 1
         && !touches(f, body, counter);
     ok.then_some(Counted {
+        counter,
         step,
         bound: right,
         max,
@@ -379,6 +381,10 @@ struct Prover<'a> {
 /// bound change at most twice, so a handful suffice).
 const MAX_LOOP_PASSES: usize = 64;
 
+/// Loops of at most this many passes known in advance are analysed pass by pass
+/// ([`Prover::unrolled`]).
+const MAX_UNROLLED_PASSES: usize = 64;
+
 impl<'a> Prover<'a> {
     /// Analyses one call of `f` with arguments `args`; its return value.
     fn run(
@@ -468,7 +474,13 @@ impl<'a> Prover<'a> {
             },
             E::Access { base, index } => {
                 self.check_index(fr, locals, h, base, index)?;
-                top(ty)
+                match fr.f.expressions[base] {
+                    E::Constant(c) => {
+                        let i = self.eval(fr, locals, index)?;
+                        self.const_element(c, i).unwrap_or_else(|| top(ty))
+                    }
+                    _ => top(ty),
+                }
             }
             E::Binary { op, left, right } => {
                 let (a, b) = (self.eval(fr, locals, left)?, self.eval(fr, locals, right)?);
@@ -860,10 +872,18 @@ impl<'a> Prover<'a> {
                     if break_if.is_some() {
                         return Err(self.unsupported(fr, "a loop with `break if`"));
                     }
-                    let after = self.fixpoint(fr, body, continuing, locals)?;
+                    let counted = counted_loop(self.module, fr.f, body, continuing);
+                    let passes = match &counted {
+                        Some(c) => self.known_passes(fr, c, &locals)?,
+                        None => None,
+                    };
+                    let after = match passes {
+                        Some(n) => self.unrolled(fr, body, continuing, locals, n)?,
+                        None => self.fixpoint(fr, body, continuing, locals)?,
+                    };
                     // Whether it ends: a counted loop whose bound (its value over every pass,
                     // from the fixpoint's last pass) leaves the counter room for its step.
-                    let ends = match counted_loop(self.module, fr.f, body, continuing) {
+                    let ends = match counted {
                         Some(c) if c.step == 1 => true,
                         Some(c) => {
                             // Emitted: its value at the last pass; else a literal, constant or
@@ -998,6 +1018,84 @@ impl<'a> Prover<'a> {
         })
     }
 
+    /// How many passes a counted loop makes, where that is known before it runs and at most
+    /// [`MAX_UNROLLED_PASSES`]: its counter's value on entry is exact, and so is its bound, a
+    /// literal, constant or argument (which no pass can change); the last pass is the one that
+    /// leaves.
+    fn known_passes(
+        &mut self,
+        fr: &mut Frame<'a>,
+        c: &Counted,
+        entry: &[Val],
+    ) -> Result<Option<usize>, Unproven> {
+        if !matches!(
+            fr.f.expressions[c.bound],
+            E::Literal(_) | E::Constant(_) | E::FunctionArgument(_)
+        ) {
+            return Ok(None);
+        }
+        let (Val::Int(i0), Val::Int(b)) = (entry[c.counter.index()], self.eval(fr, &[], c.bound)?)
+        else {
+            return Ok(None);
+        };
+        if i0.lo != i0.hi || b.lo != b.hi {
+            return Ok(None);
+        }
+        let trips = if b.lo > i0.lo {
+            (b.lo - i0.lo + c.step - 1) / c.step
+        } else {
+            0
+        };
+        Ok(usize::try_from(trips + 1)
+            .ok()
+            .filter(|&n| n <= MAX_UNROLLED_PASSES))
+    }
+
+    /// The loop's state after it, analysed pass by pass from `entry` for at most `passes`
+    /// passes, each from the state the previous one left at the loop's head (not joined with
+    /// the earlier ones): a loop over a short literal range, e.g. the feather groups, is analysed
+    /// with its counter exact in every pass, as if written out. Where some pass would still go
+    /// round, the fixpoint from `entry` (which covers every pass) decides instead.
+    fn unrolled(
+        &mut self,
+        fr: &mut Frame<'a>,
+        body: &'a Block,
+        continuing: &'a Block,
+        entry: Locals,
+        passes: usize,
+    ) -> Result<Option<Locals>, Unproven> {
+        let mut head = Some(entry.clone());
+        let mut exits = None;
+        for _ in 0..passes {
+            let Some(h) = head.take() else { break };
+            let b = self.block(fr, body, h)?;
+            exits = join_opt(exits, b.brk);
+            if let Some(l) = join_opt(b.next, b.cont) {
+                head = self.block(fr, continuing, l)?.next;
+            }
+        }
+        if head.is_some() {
+            return self.fixpoint(fr, body, continuing, entry);
+        }
+        Ok(exits)
+    }
+
+    /// Element(s) `index` of the constant array `c` (`None`: not an array of known elements).
+    fn const_element(&self, c: Handle<naga::Constant>, index: Val) -> Option<Val> {
+        let E::Compose { ref components, .. } =
+            self.module.global_expressions[self.module.constants[c].init]
+        else {
+            return None;
+        };
+        let Val::Int(iv) = index else { return None };
+        let (lo, hi) = (usize::try_from(iv.lo).ok()?, usize::try_from(iv.hi).ok()?);
+        components
+            .get(lo..=hi)?
+            .iter()
+            .map(|&e| self.const_value(e))
+            .reduce(Val::join)
+    }
+
     fn widen(&self, fr: &Frame<'_>, old: &[Val], new: &[Val]) -> Locals {
         old.iter()
             .zip(new)
@@ -1064,9 +1162,11 @@ mod tests {
             proof("", "for (var i = 0u; i < 4u; i++) { a[i] = 0.0; }").map(|p| p.indices),
             Ok(1)
         );
+        // Over a literal range the loop is analysed pass by pass: the pass that fails names
+        // its index.
         assert!(matches!(
             proof("", "for (var i = 0u; i < 5u; i++) { a[i] = 0.0; }"),
-            Err(Unproven::Index { lo: 0, hi: 4, .. })
+            Err(Unproven::Index { lo: 4, hi: 4, .. })
         ));
         // A bound read from a buffer is any u32: the index is not proven.
         assert!(matches!(
@@ -1079,7 +1179,57 @@ mod tests {
         assert!(proof(f, "g(1u, 3u); g(0u, 4u);").is_ok());
         assert!(matches!(
             proof(f, "g(2u, 3u);"),
-            Err(Unproven::Index { lo: 2, hi: 4, .. })
+            Err(Unproven::Index { lo: 4, hi: 4, .. })
+        ));
+        // A bound the analysis knows only as an interval: the fixpoint's joined counter.
+        let f = "fn g(k0: u32, m: u32) { for (var i = 0u; i < m; i++) { a[k0 + i] = 0.0; } }\n\
+                 fn h(m: u32) { g(1u, m); }";
+        assert!(matches!(
+            proof(
+                f,
+                "for (var j = 0u; j < n; j++) { h(select(2u, 4u, n > 7u)); }"
+            ),
+            Err(Unproven::Index { lo: 1, hi: 4, .. })
+        ));
+    }
+
+    #[test]
+    fn table_entries_at_a_counter_are_that_entry() {
+        // The feather groups' loops: arguments read from constant tables at a loop counter.
+        let f = "const T = array<u32, 3>(0u, 2u, 1u);\n\
+                 const L = array<u32, 3>(2u, 4u, 4u);\n\
+                 fn g(first: u32, last: u32) { for (var j = first; j < last; j++) { a[j - first] = 0.0; } }";
+        assert!(proof(f, "for (var k = 0u; k < 3u; k++) { g(T[k], L[k]); }").is_ok());
+        // The same table over a range it exceeds, and an entry that overruns `a`.
+        assert!(matches!(
+            proof(f, "for (var k = 0u; k < 4u; k++) { g(T[k], L[k]); }"),
+            Err(Unproven::Index {
+                lo: 3,
+                hi: 3,
+                len: 3,
+                ..
+            })
+        ));
+        let f = f.replace(
+            "L = array<u32, 3>(2u, 4u, 4u)",
+            "L = array<u32, 3>(2u, 4u, 6u)",
+        );
+        assert!(matches!(
+            proof(&f, "for (var k = 0u; k < 3u; k++) { g(T[k], L[k]); }"),
+            Err(Unproven::Index {
+                lo: 4,
+                hi: 4,
+                len: 4,
+                ..
+            })
+        ));
+        // At a counter known only as an interval, the hull of the entries it may select.
+        assert!(matches!(
+            proof(
+                f.as_str(),
+                "for (var k = 0u; k < n % 3u; k++) { a[T[k] + 3u] = 0.0; }"
+            ),
+            Err(Unproven::Index { lo: 3, hi: 5, .. })
         ));
     }
 

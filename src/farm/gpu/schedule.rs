@@ -1,11 +1,16 @@
 //! The generated part of the batch kernels: for one model, its bodies as WGSL constants, the
 //! ordered list of per-body stage calls with the body's index, parent, joint type and coordinate offsets as literals, and the
-//! per-coordinate state loops written out.
+//! per-coordinate state loops written out; for a flight, the feather groups as constant tables
+//! and the per-group stage calls as loops over them.
 //!
-//! Why generate: with literal arguments every private-array index in the inlined kernel is a
-//! constant, so the shader compiler keeps the arrays in registers. Dynamic indexing of private
-//! arrays measured about 20x slower on the llvmpipe software adapter; it also spills to local
-//! memory on discrete GPUs. The stage files in `shaders/` keep the physics; this file only
+//! Why generate: with literal arguments every index into the per-body arrays of the inlined
+//! kernel is a constant, so the shader compiler keeps the arrays in registers. Dynamic indexing of
+//! private arrays measured about 20x slower on the llvmpipe software adapter; it also spills to
+//! local memory on discrete GPUs. The feather groups are looped over instead of written out
+//! (each per-group function is then inlined once, not once per group: the eagle's pipeline build
+//! on lavapipe 9–10 s instead of 15–18 s, the same speed and bits), and a group's body reaches
+//! them through `body_frame` and `add_body_force`, a `switch` whose cases index the per-body
+//! arrays with literals. The stage files in `shaders/` keep the physics; this file only
 //! schedules it, in the same order as the reference's loops.
 
 use std::fmt::Write;
@@ -15,7 +20,7 @@ use crate::farm::layout::{
     JOINT_FIXED, JOINT_FREE, JOINT_PLANAR, JOINT_PRISMATIC, JOINT_REVOLUTE, LayoutError,
     pack_model,
 };
-use crate::farm::pack_flight::FlightPack;
+use crate::farm::pack_flight::{FeatherGroupPack, FlightPack};
 use crate::model::{Actuation, JointKind, Model};
 use crate::wingbeat::N_ROLES;
 use crate::wingbeat::targets::ROLE_FOREARM_TWISTS;
@@ -271,6 +276,29 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     line!("const FOLD_TOWARD: f32 = {};", lit(fold_toward));
     line!("const ELBOW_FLIP: bool = {elbow_flip};");
     line!("const WRIST_FLIP: bool = {wrist_flip};");
+    // The feather groups' table, indexed by the group loops (`group_loops`).
+    let table = |name: &str, field: fn(&FeatherGroupPack) -> usize| {
+        let items: Vec<String> = pack
+            .groups
+            .iter()
+            .map(|g| format!("{}u", field(g)))
+            .collect();
+        format!(
+            "const {name} = array<u32, {}>({});",
+            items.len().max(1),
+            if items.is_empty() {
+                "0u".to_string()
+            } else {
+                items.join(", ")
+            }
+        )
+    };
+    line!("{}", table("GROUP_BODY", |g| g.body));
+    line!("{}", table("GROUP_SET", |g| g.set));
+    line!("{}", table("GROUP_RULE", |g| g.group));
+    line!("{}", table("GROUP_FIRST", |g| g.first));
+    line!("{}", table("GROUP_LAST", |g| g.last));
+    line!("{}", table("GROUP_SEG_FIRST", |g| g.seg_first));
 
     line!("fn load_flight() {{");
     line!("    let o = cand * BEAT_STRIDE;");
@@ -346,6 +374,28 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     let mut aero_bodies: Vec<usize> = pack.groups.iter().map(|g| g.body).collect();
     aero_bodies.sort_unstable();
     aero_bodies.dedup();
+    // A feather group's body by its index (from the group table), each case with literal
+    // indices (shaders/feathers.wgsl `BodyFrame`); other bodies carry no feathers.
+    line!("fn body_frame(b: u32) -> BodyFrame {{");
+    line!("    switch b {{");
+    for b in &aero_bodies {
+        line!(
+            "        case {b}u: {{ return BodyFrame(kin_rot[{b}], kin_pos[{b}], kin_vel[{b}], BODIES[{b}].com); }}"
+        );
+    }
+    line!(
+        "        default: {{ return BodyFrame(mat3x3<f32>(), vec3<f32>(), Motion(), vec3<f32>()); }}"
+    );
+    line!("    }}");
+    line!("}}");
+    line!("fn add_body_force(b: u32, f: vec3<f32>, t: vec3<f32>) {{");
+    line!("    switch b {{");
+    for b in &aero_bodies {
+        line!("        case {b}u: {{ fext_force[{b}] += f; fext_torque[{b}] += t; }}");
+    }
+    line!("        default: {{}}");
+    line!("    }}");
+    line!("}}");
     line!("fn flight_forces(t: f32, h: u32) {{");
     line!("    if (aero_held && stage > 0u) {{");
     for b in &aero_bodies {
@@ -354,31 +404,18 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     line!("    }} else {{");
     line!("        wind_now = wind_at(h);");
     line!("        feather_spread();");
-    for g in &pack.groups {
-        line!(
-            "        feather_frames_group({}u, {}u, {}u, {}u, {}u);",
-            g.body,
-            g.set,
-            g.group,
-            g.first,
-            g.last
-        );
-    }
+    group_loops(w, pack, "        ", false, |_| {
+        "feather_frames_group(body_frame(GROUP_BODY[k]), GROUP_SET[k], GROUP_RULE[k], GROUP_FIRST[k], GROUP_LAST[k]);"
+            .to_string()
+    });
     for (s, &(inv_area, several)) in pack.sets.iter().enumerate() {
         line!("        set_overlap({s}u, {}, {several});", lit(inv_area));
     }
-    for g in &pack.groups {
-        line!(
-            "        feather_aero_group_{}({}u, {}u, {}u, {}u, {}u, {}u);",
-            g.segments,
-            g.body,
-            g.set,
-            g.group,
-            g.first,
-            g.last,
-            g.seg_first
-        );
-    }
+    group_loops(w, pack, "        ", true, |n| {
+        format!(
+            "feather_aero_group_{n}(GROUP_BODY[k], body_frame(GROUP_BODY[k]), GROUP_SET[k], GROUP_RULE[k], GROUP_FIRST[k], GROUP_LAST[k], GROUP_SEG_FIRST[k]);"
+        )
+    });
     if lanes {
         line!("        feather_aero_gather();");
     }
@@ -405,15 +442,9 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     }
 
     line!("fn feathers_update() {{");
-    for g in &pack.groups {
-        line!(
-            "    feathers_update_group({}u, {}u, {}u, {}u);",
-            g.first,
-            g.last,
-            g.seg_first,
-            g.segments
-        );
-    }
+    group_loops(w, pack, "    ", true, |n| {
+        format!("feathers_update_group(GROUP_FIRST[k], GROUP_LAST[k], GROUP_SEG_FIRST[k], {n}u);")
+    });
     line!("}}");
 
     line!("fn after_step(t: f32, h: u32, dt: f32) {{");
@@ -425,19 +456,45 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     line!("    let tau_l = {};", pd(ROLE_FOREARM_TWISTS[0]));
     line!("    let tau_r = {};", pd(ROLE_FOREARM_TWISTS[1]));
     line!("    var b2 = 0.0;");
-    for g in &pack.groups {
-        line!(
-            "    b2 += backward_speeds_group({}u, {}u, {}u, {}u, {}u, {}u);",
-            g.body,
-            g.group,
-            g.first,
-            g.last,
-            g.segments,
-            g.seg_first
-        );
-    }
+    group_loops(w, pack, "    ", true, |n| {
+        format!(
+            "b2 += backward_speeds_group(body_frame(GROUP_BODY[k]), GROUP_RULE[k], GROUP_FIRST[k], GROUP_LAST[k], {n}u, GROUP_SEG_FIRST[k]);"
+        )
+    });
     line!("    objective_update(dt, vec2<f32>(tau_l, tau_r), is_upstroke(t, h), b2);");
     line!("}}");
+}
+
+/// The calls of one per-group stage function as loops over the feather groups in their order,
+/// `k` indexing the `GROUP_*` tables: one loop over all groups, or with `by_segments` one loop
+/// per run of consecutive groups of the same segment count `n` (`call(n)`: the call, which may
+/// take `n` as a literal). Each call is then inlined once per loop instead of once per group: the
+/// driver's compiler works through a kernel a fraction of the size (kernel build, README), and
+/// the groups run in the same order as before.
+fn group_loops(
+    w: &mut String,
+    pack: &FlightPack,
+    indent: &str,
+    by_segments: bool,
+    call: impl Fn(usize) -> String,
+) {
+    let mut start = 0;
+    while start < pack.groups.len() {
+        let n = pack.groups[start].segments;
+        let end = if by_segments {
+            start
+                + pack.groups[start..]
+                    .iter()
+                    .take_while(|g| g.segments == n)
+                    .count()
+        } else {
+            pack.groups.len()
+        };
+        writeln!(w, "{indent}for (var k = {start}u; k < {end}u; k++) {{").unwrap();
+        writeln!(w, "{indent}    {}", call(n)).unwrap();
+        writeln!(w, "{indent}}}").unwrap();
+        start = end;
+    }
 }
 
 /// `feather_aero_group_<n>`: a group's loop over its feathers (shaders/aero.wgsl) with the `n`
@@ -448,10 +505,10 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
 fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
     macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
     line!(
-        "fn feather_aero_group_{n}(body: u32, oset: u32, group: u32, first: u32, last: u32, seg_first: u32) {{"
+        "fn feather_aero_group_{n}(body: u32, frame: BodyFrame, oset: u32, group: u32, first: u32, last: u32, seg_first: u32) {{"
     );
-    line!("    let rot = kin_rot[body];");
-    line!("    let com = BODIES[body].com;");
+    line!("    let rot = frame.rot;");
+    line!("    let com = frame.com;");
     let sums = |w: &mut String, indent: &str| {
         writeln!(w, "{indent}var f_sum = vec3<f32>(0.0);").unwrap();
         writeln!(w, "{indent}var t_sum = vec3<f32>(0.0);").unwrap();
@@ -477,7 +534,7 @@ fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
             (format!("s{}.theta", i - 1), format!("s{}.next", i - 1))
         };
         line!(
-            "        let s{i} = vane_segment(body, rot, com, v, f, {theta} + fs_bend[k0 + {i}u], {root});"
+            "        let s{i} = vane_segment(frame, rot, com, v, f, {theta} + fs_bend[k0 + {i}u], {root});"
         );
         line!("        f_sum += s{i}.force;");
         line!("        t_sum += s{i}.torque;");
@@ -502,8 +559,7 @@ fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
         line!("    }}");
     } else {
         line!("    }}");
-        line!("    fext_force[body] += f_sum;");
-        line!("    fext_torque[body] += t_sum;");
+        line!("    add_body_force(body, f_sum, t_sum);");
     }
     line!("}}");
 }
