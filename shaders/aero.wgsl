@@ -123,7 +123,8 @@ fn vane_of(f: Feather, sigma: f32, phi: f32, s_over: f32, rot: mat3x3<f32>, nseg
         fr.trailing * f.vane_offset, f.ids.z == 1u);
 }
 
-fn vane_segment(body: BodyFrame, rot: mat3x3<f32>, com: vec3<f32>, v: Vane, f: Feather, theta: f32, root: vec3<f32>) -> VaneSegment {
+fn vane_segment(body: BodyFrame, v: Vane, f: Feather, theta: f32, root: vec3<f32>) -> VaneSegment {
+    let rot = body.rot;
     let cs = cos(theta);
     let sn = sin(theta);
     let e = v.frame.shaft * cs + v.frame.normal * sn;
@@ -131,7 +132,7 @@ fn vane_segment(body: BodyFrame, rot: mat3x3<f32>, com: vec3<f32>, v: Vane, f: F
     let c = root + e * (v.ell * 0.5) + v.offset;
     let u = point_velocity_world(body, c);
     let force = segment_lift_drag(wind_now - u, rot * n, v.chord, v.chord_mode, v.q_area, f.polar);
-    return VaneSegment(theta, root, root + e * v.ell, c, force, cross(rot * (c - com), force),
+    return VaneSegment(theta, root, root + e * v.ell, c, force, cross(rot * (c - body.com), force),
         transpose(rot) * force);
 }
 

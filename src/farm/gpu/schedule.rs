@@ -413,7 +413,7 @@ fn flight_schedule(w: &mut String, pack: &FlightPack, lanes: bool) {
     }
     group_loops(w, pack, "        ", true, |n| {
         format!(
-            "feather_aero_group_{n}(GROUP_BODY[k], body_frame(GROUP_BODY[k]), GROUP_SET[k], GROUP_RULE[k], GROUP_FIRST[k], GROUP_LAST[k], GROUP_SEG_FIRST[k]);"
+            "feather_aero_group_{n}(GROUP_BODY[k], GROUP_SET[k], GROUP_RULE[k], GROUP_FIRST[k], GROUP_LAST[k], GROUP_SEG_FIRST[k]);"
         )
     });
     if lanes {
@@ -505,10 +505,10 @@ fn group_loops(
 fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
     macro_rules! line { ($($t:tt)*) => { writeln!(w, $($t)*).unwrap() } }
     line!(
-        "fn feather_aero_group_{n}(body: u32, frame: BodyFrame, oset: u32, group: u32, first: u32, last: u32, seg_first: u32) {{"
+        "fn feather_aero_group_{n}(body: u32, oset: u32, group: u32, first: u32, last: u32, seg_first: u32) {{"
     );
+    line!("    let frame = body_frame(body);");
     line!("    let rot = frame.rot;");
-    line!("    let com = frame.com;");
     let sums = |w: &mut String, indent: &str| {
         writeln!(w, "{indent}var f_sum = vec3<f32>(0.0);").unwrap();
         writeln!(w, "{indent}var t_sum = vec3<f32>(0.0);").unwrap();
@@ -534,7 +534,7 @@ fn feather_aero_group(w: &mut String, n: usize, lanes: bool) {
             (format!("s{}.theta", i - 1), format!("s{}.next", i - 1))
         };
         line!(
-            "        let s{i} = vane_segment(frame, rot, com, v, f, {theta} + fs_bend[k0 + {i}u], {root});"
+            "        let s{i} = vane_segment(frame, v, f, {theta} + fs_bend[k0 + {i}u], {root});"
         );
         line!("        f_sum += s{i}.force;");
         line!("        t_sum += s{i}.torque;");
