@@ -27,7 +27,8 @@
 #   --all        every flight of docs/claims.json (the full flights: 30–60 min on 2 cores)
 #   --only NAME  just this flight (repeatable); no start values or README check unless named
 #   --out DIR    flights go to DIR/NAME (default target/claims; DIR/NAME is replaced)
-#   --no-fly     compare the flights already in DIR instead of flying them
+#   --no-fly     compare the flights already in DIR instead of flying them (their load and CPU
+#                time from DIR/NAME.measured.json, written when this script flew them)
 #   --record     write the measured figures into docs/claims.json instead of checking them
 #                (then `--table` prints the README's rows to paste)
 #   --table      print the README rows from docs/claims.json and exit
@@ -142,8 +143,10 @@ def loadavg():
 
 def fly_one(f):
     """Flies f into out/NAME (replaced), sampling the 1-min load average every 10 s; returns
-    wingbeats.json's content, the mean load and the CPU time (user + system, s) it took."""
+    wingbeats.json's content, the mean load and the CPU time (user + system, s) it took. Both are
+    kept in out/NAME.measured.json, which --no-fly reads back (NaN where a flight has none)."""
     d = os.path.join(out, f["name"])
+    measured = d + ".measured.json"
     if fly:
         shutil.rmtree(d, ignore_errors=True)
         os.makedirs(out, exist_ok=True)
@@ -168,6 +171,10 @@ def fly_one(f):
         if rc not in (0, 1):
             tail = open(d + ".log").read().strip().splitlines()[-3:]
             sys.exit(f"error: docs/check_claims.sh: {bin_} fly {f['scene']} exited {rc}: " + " / ".join(tail))
+        json.dump({"load": load, "cpu_s": cpu}, open(measured, "w"))
+    elif os.path.exists(measured):
+        m = json.load(open(measured))
+        load, cpu = m["load"], m["cpu_s"]
     else:
         load = cpu = math.nan
     path = os.path.join(d, "wingbeats.json")
@@ -242,9 +249,10 @@ for f in selected:
     doc, load, cpu = fly_one(f)
     got = figures(doc, load, cpu)
     if record:
-        # Without flying, this run has no load or CPU time: the file's stay.
-        f["claim"] = got | ({"load": round(load, 1), "cpu_s": round(cpu, 1)} if fly else
-                            {k: f["claim"].get(k, math.nan) for k in ("load", "cpu_s")})
+        # The load and CPU time of the flight in out/NAME (NAME.measured.json); a flight without
+        # them (flown by hand) keeps the file's.
+        kept = {k: f["claim"].get(k, math.nan) for k in ("load", "cpu_s")}
+        f["claim"] = got | (kept if math.isnan(load) else {"load": round(load, 1), "cpu_s": round(cpu, 1)})
         f["backend"] = doc["backend"]
         f["host"] = host()
         continue
@@ -264,7 +272,7 @@ for f in selected:
         check(f["name"], "evaluations", c["evaluations"], got["evaluations"], "exact")
     for k in ("off_path_mean_m", "off_path_max_m", "verified_energy_mean"):
         check(f["name"], k, c[k], got[k], "ratio")
-    rows.append((f["name"], "wall time", m_s(c["wall_s"]), m_s(got["wall_s"]) + (f" (CPU {m_s(cpu)}, load {load:.1f})" if fly else ""), "not checked", ""))
+    rows.append((f["name"], "wall time", m_s(c["wall_s"]), m_s(got["wall_s"]) + ("" if math.isnan(load) else f" (CPU {m_s(cpu)}, load {load:.1f})"), "not checked", ""))
 
 # The README's start values: `params FLIGHT --default` (and every value 0.5), scored by `evaluate`.
 if full:

@@ -562,4 +562,23 @@ fn io_failures_exit_1_and_bad_arguments_2() {
     // A bad argument value is a usage error, like any other malformed command line.
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--dt"), "{}", stderr(&o));
+    // Counts below 1 are refused before anything runs (`bench --repeat 0` timed no batch).
+    let cruise = "scenes/flights/sparrow_cruise.toml";
+    for (option, value) in [("--population", "16,0"), ("--repeat", "0")] {
+        let o = wingfarm(&[
+            "bench",
+            "--scene",
+            cruise,
+            "--backend",
+            "cpu",
+            option,
+            value,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{option} {value}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(option) && stderr(&o).contains("must be at least 1"),
+            "{}",
+            stderr(&o)
+        );
+    }
 }

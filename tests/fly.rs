@@ -453,6 +453,84 @@ fn ctrl_c_stops_with_complete_outputs_and_the_flight_resumes() {
 }
 
 #[test]
+fn ctrl_c_in_the_first_wingbeat_writes_the_start_and_resumes_to_the_uninterrupted_flight() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let (dir, whole) = (out_dir("fly-interrupt-first"), out_dir("fly-uninterrupted"));
+    // 160 evaluations: 20 generations of 8, so the first wingbeat is still being optimized when
+    // the signal comes after its first generation.
+    let settings = ["--backend", "cpu", "--population", "8", "--budget", "160"];
+    let mut args = vec!["fly", CRUISE, "--out", dir.to_str().unwrap()];
+    args.extend(settings);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wingfarm"))
+        .args(&args)
+        .current_dir(repo())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    loop {
+        let mut line = String::new();
+        assert!(
+            err.read_line(&mut line).unwrap() > 0,
+            "fly ended before its first generation: {seen}"
+        );
+        seen.push_str(&line);
+        if line.contains("wingbeat 0: generation 0") {
+            break;
+        }
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{seen}{rest}");
+    assert!(rest.contains("interrupted: 0 wingbeats"), "{rest}");
+    assert_eq!(wingbeats(&dir)["end"]["status"], "interrupted");
+    assert_eq!(wingbeats(&dir)["wingbeats"].as_array().unwrap().len(), 0);
+    // The outputs hold the start: flight.csv its header and the initial state.
+    let csv = |d: &Path| std::fs::read_to_string(d.join("flight.csv")).unwrap();
+    assert_eq!(csv(&dir).lines().count(), 2, "{}", csv(&dir));
+    assert!(dir.join("flight.glb").is_file() && dir.join("checkpoint.json").is_file());
+
+    // Resumed from its start, it is the flight flown without the interrupt.
+    let mut resume = vec!["fly", CRUISE, "--resume", dir.to_str().unwrap()];
+    resume.extend(settings);
+    resume.extend(["--max-wingbeats", "1"]);
+    let o = wingfarm(&resume);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut once = vec!["fly", CRUISE, "--out", whole.to_str().unwrap()];
+    once.extend(settings);
+    once.extend(["--max-wingbeats", "1"]);
+    let o = wingfarm(&once);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(without_timing(&dir), without_timing(&whole));
+    assert_eq!(csv(&dir), csv(&whole), "resumed flight.csv differs");
+}
+
+#[test]
+fn max_wingbeats_zero_is_a_malformed_command_line() {
+    let dir = out_dir("fly-max-zero");
+    let o = fly(CRUISE, "--out", &dir, &["--max-wingbeats", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--max-wingbeats") && stderr(&o).contains("must be at least 1"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        !dir.exists(),
+        "nothing is written for a malformed command line"
+    );
+}
+
+#[test]
 fn the_documented_optimize_table_states_the_defaults() {
     // docs/scene-format.md § `[optimize]` shows the table with its default values: parsed, it
     // must give the defaults (a stated value that differs from the code fails here).

@@ -76,7 +76,7 @@ fn bad_arguments_fail_clearly() {
         ),
         (
             vec![cruise, "--candidates", "8", "--top", "9"],
-            1,
+            2,
             "--top: between 1 and --candidates (8)",
         ),
         (

@@ -38,11 +38,11 @@ pub struct Args {
     /// a software adapter).
     #[arg(long, value_enum)]
     pub kernel: Option<Kernel>,
-    /// Population sizes, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "1,64,1024")]
+    /// Population sizes (each ≥ 1), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,64,1024", value_parser = super::values::at_least_one)]
     pub population: Vec<usize>,
-    /// Batches timed per population size (the fastest is reported).
-    #[arg(long, default_value_t = 1)]
+    /// Batches timed per population size (≥ 1; the fastest is reported).
+    #[arg(long, default_value_t = 1, value_parser = super::values::at_least_one)]
     pub repeat: usize,
     /// Half-width of the uniform perturbation of the starting parameters.
     #[arg(long, default_value_t = 0.05)]
@@ -124,9 +124,6 @@ fn diff(a: &BatchTimes, b: &BatchTimes) -> BatchTimes {
 
 /// Runs `bench`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    if args.population.is_empty() || args.population.contains(&0) {
-        return Err(anyhow!("--population: sizes must be positive").into());
-    }
     let flight = super::evaluate::load(&args.scene)?;
     if flight.flyer.wingbeat.is_none() {
         return Err(anyhow!(

@@ -130,8 +130,8 @@ pub struct GrowArgs {
     /// The smallest distance (normalised features) of a new situation to any entry.
     #[arg(long, default_value_t = 0.1)]
     pub spacing: f64,
-    /// Wingbeats per training flight, at most.
-    #[arg(long)]
+    /// Wingbeats per training flight, at most (≥ 1).
+    #[arg(long, value_parser = super::values::at_least_one)]
     pub max_wingbeats: Option<usize>,
     /// Evaluations per new entry (default: the database's spec's budget).
     #[arg(long, value_name = "EVALS")]

@@ -1,7 +1,8 @@
 //! `wingfarm fly FLIGHT --out DIR` (or `--resume DIR`): synthesize the flight along the scene's
-//! path wingbeat after wingbeat ([`wingfarm::synth`]) and write into DIR, after every accepted
-//! wingbeat, `wingbeats.json` and `checkpoint.json` (atomically), and at the end (complete,
-//! failed, stopped or interrupted) the flight outputs of the verified f64 flight.
+//! path wingbeat after wingbeat ([`wingfarm::synth`]) and write into DIR `checkpoint.json` at the
+//! start, after every accepted wingbeat `wingbeats.json` and `checkpoint.json` (atomically), and
+//! at the end (complete, failed, stopped or interrupted) the flight outputs of the verified f64
+//! flight (the start alone when no wingbeat was accepted).
 //!
 //! Exit status: 0 when the flight is complete or `--max-wingbeats` is reached; 1 when the bird
 //! cannot follow the path (the partial flight is written) or on I/O errors; 2 for invalid scene
@@ -37,8 +38,8 @@ pub struct Args {
     /// and backend).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     pub resume: Option<PathBuf>,
-    /// Stop after N wingbeats in all (resumed ones included).
-    #[arg(long, value_name = "N")]
+    /// Stop after N wingbeats in all (resumed ones included), N ≥ 1.
+    #[arg(long, value_name = "N", value_parser = super::values::at_least_one)]
     pub max_wingbeats: Option<usize>,
     /// Fly with this wingbeat database's interpolating controller: no optimizer runs, each
     /// wingbeat is interpolated from the nearest entries and simulated once on the f64 reference.
@@ -315,6 +316,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         warned: false,
         pushes: &args.push,
     };
+    // A new flight's checkpoint at once, so that a flight stopped in its first wingbeat (before
+    // any wingbeat writes one) resumes too, from its start.
+    if args.resume.is_none() {
+        output.checkpoint(&progress).write(&dir)?;
+    }
     let mut synth = Synth::new(&flight, &settings, &mut evaluator, Some(stop));
     synth.controller = controller
         .as_mut()

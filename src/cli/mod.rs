@@ -26,6 +26,7 @@ mod synth_args;
 #[cfg(test)]
 pub(crate) mod testing;
 mod trim;
+mod values;
 
 use std::path::Path;
 use std::process::ExitCode;

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use wingfarm::export::muscles::write_muscle_outputs;
 use wingfarm::muscles::{MuscleError, analyse_flight};
 
+use super::values::positive_seconds;
 use super::{CliError, emit};
 
 /// Arguments of `muscles`.
@@ -24,15 +25,6 @@ pub struct Args {
     /// Print the JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
-}
-
-fn positive_seconds(s: &str) -> Result<f64, String> {
-    let x: f64 = s.parse().map_err(|e| format!("not a number: {e}"))?;
-    if x.is_finite() && x > 0.0 {
-        Ok(x)
-    } else {
-        Err(format!("must be a finite number of seconds > 0, got {x}"))
-    }
 }
 
 /// Runs `muscles`.

@@ -104,14 +104,18 @@ fn line(run: &SchemeRun, reference: &SchemeRun, against: Option<usize>) -> Line 
 
 /// Runs `screen`.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    // A malformed command line (exit 2), as clap's own refusals.
     if args.candidates < 2 {
-        return Err(anyhow!("--candidates: at least 2 to rank").into());
+        return Err(CliError::Input("--candidates: at least 2 to rank".into()));
     }
     if args.top == 0 || args.top > args.candidates {
-        return Err(anyhow!("--top: between 1 and --candidates ({})", args.candidates).into());
+        return Err(CliError::Input(format!(
+            "--top: between 1 and --candidates ({})",
+            args.candidates
+        )));
     }
     if !(args.spread.is_finite() && args.spread >= 0.0) {
-        return Err(anyhow!("--spread: a half-width ≥ 0").into());
+        return Err(CliError::Input("--spread: a half-width ≥ 0".into()));
     }
     let flight = super::evaluate::load(&args.flight)?;
     if flight.flyer.wingbeat.is_none() {

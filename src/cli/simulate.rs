@@ -21,6 +21,7 @@ use wingfarm::reference::{Integrator, State, random_state};
 use wingfarm::scene::{SimScene, is_flight, load_params};
 
 use super::state_file;
+use super::values::{non_negative_seconds, positive_seconds};
 use super::{CliError, load_flyer};
 
 /// Time integrator of the reference.
@@ -76,32 +77,6 @@ pub struct Args {
     /// Output CSV (header names every column; angles in radians; first row = initial state).
     #[arg(long)]
     pub out: PathBuf,
-}
-
-fn seconds(s: &str) -> Result<f64, String> {
-    let x: f64 = s.parse().map_err(|e| format!("not a number: {e}"))?;
-    if !x.is_finite() {
-        return Err("must be finite".into());
-    }
-    Ok(x)
-}
-
-fn positive_seconds(s: &str) -> Result<f64, String> {
-    let x = seconds(s)?;
-    if x > 0.0 {
-        Ok(x)
-    } else {
-        Err(format!("must be > 0 s, got {x}"))
-    }
-}
-
-fn non_negative_seconds(s: &str) -> Result<f64, String> {
-    let x = seconds(s)?;
-    if x >= 0.0 {
-        Ok(x)
-    } else {
-        Err(format!("must be ≥ 0 s, got {x}"))
-    }
 }
 
 /// Runs `simulate`.

@@ -140,10 +140,18 @@ impl Synth<'_> {
             .collect::<Result<_, _>>()?;
         let mut states = vec![progress.initial.clone()];
         states.extend(parts.into_iter().flatten());
-        let (segments, feathers) = states
-            .iter()
-            .find_map(|s| s.feathers.as_ref())
-            .map_or((0, 0), |f| (f.bend.len(), f.twist.len()));
+        // A state without a feather state (the initial one) has its feathers at rest: as many
+        // zeros as the flyer has vane segments and feathers (from the flyer, not from a later
+        // sample: a flight stopped in its first wingbeat has no other sample).
+        let (segments, feathers) = match &flight.flyer.aero {
+            Some(spec) => {
+                let aero = spec
+                    .compile::<f64>(&flight.flyer.model)
+                    .map_err(|e| SynthError::Output(format!("the flyer's feathers: {e}")))?;
+                (aero.feathers.segment_count(), aero.feathers.feathers.len())
+            }
+            None => (0, 0),
+        };
         let samples = states
             .into_iter()
             .map(|s| {
