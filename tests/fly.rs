@@ -395,19 +395,33 @@ fn optimize_prints_the_first_wingbeat_and_its_params_evaluate_to_the_same_energy
     }
 }
 
-#[test]
-fn ctrl_c_stops_with_complete_outputs_and_the_flight_resumes() {
+/// `wingfarm ARGS` started in the repository, stdout and stderr piped.
+fn spawn(args: &[&str]) -> std::process::Child {
     use std::process::{Command, Stdio};
-    let dir = out_dir("fly-interrupt");
-    let mut args = vec!["fly", CRUISE, "--out", dir.to_str().unwrap()];
-    args.extend(TINY);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wingfarm"))
-        .args(&args)
+    Command::new(env!("CARGO_BIN_EXE_wingfarm"))
+        .args(args)
         .current_dir(repo())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
+        .unwrap()
+}
+
+/// Ctrl-C: SIGINT to `child`.
+fn interrupt(child: &std::process::Child) {
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
         .unwrap();
+    assert!(kill.success());
+}
+
+#[test]
+fn ctrl_c_stops_with_complete_outputs_and_the_flight_resumes() {
+    let dir = out_dir("fly-interrupt");
+    let mut args = vec!["fly", CRUISE, "--out", dir.to_str().unwrap()];
+    args.extend(TINY);
+    let mut child = spawn(&args);
     // Interrupt once the first wingbeat is accepted (its log is written).
     let log = dir.join("wingbeats.json");
     let t = std::time::Instant::now();
@@ -419,11 +433,7 @@ fn ctrl_c_stops_with_complete_outputs_and_the_flight_resumes() {
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
+    interrupt(&child);
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("interrupted: "), "{}", stderr(&o));
@@ -455,20 +465,13 @@ fn ctrl_c_stops_with_complete_outputs_and_the_flight_resumes() {
 #[test]
 fn ctrl_c_in_the_first_wingbeat_writes_the_start_and_resumes_to_the_uninterrupted_flight() {
     use std::io::{BufRead, BufReader};
-    use std::process::{Command, Stdio};
     let (dir, whole) = (out_dir("fly-interrupt-first"), out_dir("fly-uninterrupted"));
     // 160 evaluations: 20 generations of 8, so the first wingbeat is still being optimized when
     // the signal comes after its first generation.
     let settings = ["--backend", "cpu", "--population", "8", "--budget", "160"];
     let mut args = vec!["fly", CRUISE, "--out", dir.to_str().unwrap()];
     args.extend(settings);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wingfarm"))
-        .args(&args)
-        .current_dir(repo())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(&args);
     let mut err = BufReader::new(child.stderr.take().unwrap());
     let mut seen = String::new();
     loop {
@@ -482,11 +485,7 @@ fn ctrl_c_in_the_first_wingbeat_writes_the_start_and_resumes_to_the_uninterrupte
             break;
         }
     }
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
+    interrupt(&child);
     let mut rest = String::new();
     std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
     let status = child.wait().unwrap();
