@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The wingbeat database's validation (docs/validation.md section 9): leave-out, controller flights
-# of the bundled paths, the database-size curve and the push recovery, each printed as one line.
+# of the bird's bundled paths and the database-size curve, each printed as one line.
 #
 #   bash docs/validate_database.sh [DB] [OUT]     # default: scenes/databases/eagle.sqlite out/dbval
 #
@@ -32,18 +32,28 @@ echo "== leave-out (every 10th entry held out)"
 "$bin" db holdout "$db" --every 10 --interpolation idw --k 4
 "$bin" db holdout "$db" --every 10 --interpolation lwr --k 24
 
+# The database's bird and its bundled paths (the eagle has all five; the raven and the sparrow a
+# quick path, a cruise and a full flight).
+bird=$("$bin" db info "$db" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["bird"])')
+flights=()
+for p in quick cruise turn gust flight; do
+    [ -f "scenes/flights/${bird}_$p.toml" ] && flights+=("${bird}_$p")
+done
+curve=${bird}_turn
+[ -f "scenes/flights/$curve.toml" ] || curve=${bird}_cruise
+
 echo "== controller flights (k = 4, idw)"
-for f in eagle_quick eagle_cruise eagle_turn eagle_gust eagle_flight; do
+for f in "${flights[@]}"; do
     rm -rf "$out/$f"
     "$bin" fly "scenes/flights/$f.toml" --controller "$db" --out "$out/$f" 2>/dev/null || true
     summary "$out/$f" "$f"
 done
 
-echo "== database size (eagle_turn)"
+echo "== database size ($curve)"
 n=$("$bin" db info "$db" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["entries"])')
 for m in 16 32 64 128 256 512 1024 2048 4096; do
     [ "$m" -le "$n" ] || continue
     rm -rf "$out/size_$m"
-    "$bin" fly scenes/flights/eagle_turn.toml --controller "$db" --db-entries "$m" --out "$out/size_$m" 2>/dev/null || true
-    summary "$out/size_$m" "eagle_turn with $m entries"
+    "$bin" fly "scenes/flights/$curve.toml" --controller "$db" --db-entries "$m" --out "$out/size_$m" 2>/dev/null || true
+    summary "$out/size_$m" "$curve with $m entries"
 done

@@ -562,6 +562,21 @@ fn io_failures_exit_1_and_bad_arguments_2() {
     // A bad argument value is a usage error, like any other malformed command line.
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--dt"), "{}", stderr(&o));
+    // More steps than one run takes: refused before anything is written.
+    let long = tmp("long.csv");
+    let o = wingfarm(&[
+        "simulate",
+        "tests/fixtures/bird.toml",
+        "--duration",
+        "1e30",
+        "--dt",
+        "1e-30",
+        "--out",
+        long.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("at most 10000000"), "{}", stderr(&o));
+    assert!(!long.exists());
     // Counts below 1 are refused before anything runs (`bench --repeat 0` timed no batch).
     let cruise = "scenes/flights/sparrow_cruise.toml";
     for (option, value) in [("--population", "16,0"), ("--repeat", "0")] {

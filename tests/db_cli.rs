@@ -491,6 +491,55 @@ fn about_zero_makes_a_state_range_absolute() {
     );
 }
 
+/// A database built from a spec given relative to the folder `db build` ran in is used from any
+/// folder: through the spec's absolute path at build time, and once that is gone (the folder
+/// moved), through a spec of that name beside the database, as the bundled databases are shipped.
+#[test]
+fn a_database_is_used_from_any_folder() {
+    let dir = temp("anywhere");
+    write_spec(&dir);
+    let built = Command::new(env!("CARGO_BIN_EXE_wingfarm"))
+        .current_dir(&dir)
+        .args([
+            "db",
+            "build",
+            "tiny.toml",
+            "--out",
+            "db.sqlite",
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .expect("run wingfarm");
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    assert_eq!(meta(&dir.join("db.sqlite"), "spec_file"), "tiny.toml");
+    let holdout = |db: &Path| {
+        let out = run_ok(&["db", "holdout", s(db), "--every", "3", "--json"]);
+        let h: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        h["held_out"].as_u64().unwrap() + h["tree"].as_u64().unwrap()
+    };
+    // From the tests' folder, where no tiny.toml or cruise.toml lies.
+    assert_eq!(holdout(&dir.join("db.sqlite")), 6);
+    let moved = dir.with_file_name(format!(
+        "{}-moved",
+        dir.file_name().unwrap().to_str().unwrap()
+    ));
+    let _ = std::fs::remove_dir_all(&moved);
+    std::fs::rename(&dir, &moved).unwrap();
+    assert_eq!(holdout(&moved.join("db.sqlite")), 6);
+    // Without the spec's scene anywhere: a located error naming where it looked.
+    std::fs::remove_file(moved.join("cruise.toml")).unwrap();
+    refused(
+        &["db", "holdout", s(&moved.join("db.sqlite")), "--every", "3"],
+        "its spec's scene is not found from the spec at any of",
+    );
+    let _ = std::fs::remove_dir_all(&moved);
+}
+
 /// One meta value of a database.
 fn meta(db: &Path, key: &str) -> String {
     rusqlite::Connection::open_with_flags(db, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)

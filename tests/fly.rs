@@ -493,6 +493,9 @@ fn ctrl_c_in_the_first_wingbeat_writes_the_start_and_resumes_to_the_uninterrupte
     assert!(rest.contains("interrupted: 0 wingbeats"), "{rest}");
     assert_eq!(wingbeats(&dir)["end"]["status"], "interrupted");
     assert_eq!(wingbeats(&dir)["wingbeats"].as_array().unwrap().len(), 0);
+    // No wingbeat, no E per wingbeat (null, not a mean of nothing).
+    let summary = &wingbeats(&dir)["summary"];
+    assert!(summary["verified_energy_mean"].is_null() && summary["verified_energy_max"].is_null());
     // The outputs hold the start: flight.csv its header and the initial state.
     let csv = |d: &Path| std::fs::read_to_string(d.join("flight.csv")).unwrap();
     assert_eq!(csv(&dir).lines().count(), 2, "{}", csv(&dir));

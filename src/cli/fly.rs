@@ -404,8 +404,8 @@ fn resume_command(mut args: impl Iterator<Item = String>, dir: &Path) -> String 
 }
 
 /// The `summary` of `wingbeats.json`: how far the verified flight stayed from the path, the
-/// verified E per wingbeat (mean, max) and the evaluations of all wingbeats (resumed ones
-/// included).
+/// verified E per wingbeat (mean, max; null before the first wingbeat ends) and the evaluations
+/// of all wingbeats (resumed ones included).
 fn summary(
     progress: &FlightProgress,
     deviation: Option<wingfarm::export::PathDeviation>,
@@ -415,13 +415,21 @@ fn summary(
         .iter()
         .map(|w| w.verified.energy)
         .collect();
-    let n = energies.len().max(1) as f64;
+    let n = energies.len() as f64;
+    let (mean, max) = if energies.is_empty() {
+        (None, None)
+    } else {
+        (
+            Some(energies.iter().sum::<f64>() / n),
+            Some(energies.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+        )
+    };
     json!({
         "wingbeats": progress.wingbeats.len(),
         "flight_time_s": progress.wingbeats.last().map_or(0.0, |w| w.t_end),
         "path_deviation": deviation,
-        "verified_energy_mean": energies.iter().sum::<f64>() / n,
-        "verified_energy_max": energies.iter().copied().fold(0.0, f64::max),
+        "verified_energy_mean": mean,
+        "verified_energy_max": max,
         "evaluations": progress.wingbeats.iter().map(|w| w.evaluations).sum::<usize>(),
     })
 }

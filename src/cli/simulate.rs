@@ -46,12 +46,15 @@ impl IntegratorArg {
     }
 }
 
+/// The most steps one `simulate` run takes (10 000 s at Δt = 1 ms).
+const MAX_STEPS: u64 = 10_000_000;
+
 /// Arguments of `simulate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Bird file or flight scene (TOML).
     pub scene: PathBuf,
-    /// Simulated time, s (≥ 0). The run takes round(duration / dt) steps.
+    /// Simulated time, s (≥ 0). The run takes round(duration / dt) steps, at most 10 000 000.
     #[arg(long, value_parser = non_negative_seconds)]
     pub duration: f64,
     /// Time step, s (> 0); required for a bird file, default the flight scene's `dt`.
@@ -97,6 +100,17 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             args.scene.display()
         ))
     })?;
+    // One CSV row per step (≈ 1 kB for a bird): a bound keeps a mistyped duration or step from
+    // filling the disk before the run could be stopped.
+    let steps = (args.duration / dt).round();
+    if steps > MAX_STEPS as f64 {
+        return Err(CliError::Input(format!(
+            "--duration {} s / dt {dt} s = {steps:.3e} steps: simulate writes one CSV row per step \
+             and takes at most {MAX_STEPS} (a larger --dt, or a shorter run)",
+            args.duration
+        )));
+    }
+    let steps = steps as u64;
     let integrator = scene.integrator(args.integrator.map(IntegratorArg::integrator));
     let params = match &args.params {
         Some(p) => {
@@ -127,7 +141,6 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut runner =
         Runner::repeating(flyer, &opts, params.as_ref()).map_err(|e| CliError::Other(e.into()))?;
     let state = initial_state(model, args, &scene)?;
-    let steps = (args.duration / dt).round() as u64;
     if let Some(a) = &runner.aero {
         eprintln!(
             "aerodynamics on ({} feathers, {} rigid-surface segments); --no-aero switches them off",

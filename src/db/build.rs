@@ -235,12 +235,32 @@ impl Builder {
         })
     }
 
-    /// The builder of an existing database (its stored spec, seed and settling wingbeat); the
-    /// spec's scene must be where the database was built.
+    /// The builder of an existing database (its stored spec, seed and settling wingbeat). The
+    /// stored spec's `scene` is resolved from the first of [`spec_anchors`] where it is found, so
+    /// the database works from any folder.
     pub fn of_database(db: &super::Database) -> Result<Self, DbError> {
-        let spec_file = std::path::PathBuf::from(db.meta("spec_file"));
-        let spec = DbSpec::parse(db.meta("spec"), &spec_file)
-            .map_err(|e| DbError::Input(e.to_string()))?;
+        let anchors = spec_anchors(db);
+        if anchors.is_empty() {
+            return Err(DbError::Input(format!(
+                "{}: meta `spec_file` is missing",
+                db.path.display()
+            )));
+        }
+        let spec = anchors
+            .iter()
+            .find_map(|a| DbSpec::parse(db.meta("spec"), a).ok())
+            .ok_or_else(|| {
+                // The first anchor's error names the scene and the line of the spec.
+                let first = DbSpec::parse(db.meta("spec"), &anchors[0])
+                    .err()
+                    .map_or_else(String::new, |e| e.to_string());
+                let tried: Vec<String> = anchors.iter().map(|a| a.display().to_string()).collect();
+                DbError::Input(format!(
+                    "{}: its spec's scene is not found from the spec at any of {} ({first})",
+                    db.path.display(),
+                    tried.join(", ")
+                ))
+            })?;
         let seed: u64 = db.meta("seed").parse().map_err(|_| {
             DbError::Input(format!("{}: meta `seed` is malformed", db.path.display()))
         })?;
@@ -363,6 +383,10 @@ impl Builder {
             ("spec_sha256", self.spec.sha256()),
             ("spec", self.spec.text.clone()),
             ("spec_file", self.spec.file.display().to_string()),
+            (
+                "spec_file_abs",
+                absolute(&self.spec.file).display().to_string(),
+            ),
             ("scene", self.flight.file.display().to_string()),
             ("bird", self.flight.flyer.model.name.clone()),
             ("bird_sha256", sha256_hex(&bird)),
@@ -405,6 +429,36 @@ enum Msg {
         result: Result<BeatResult, SynthError>,
         wall_s: f64,
     },
+}
+
+/// Where a database's stored spec may have been read from, in the order they are tried: its
+/// absolute path at build time (meta `spec_file_abs`; absent in databases built before it was
+/// kept), the path as given to `db build` (meta `spec_file`, relative to the folder it was run
+/// from), and a spec of that name beside the database (as the bundled ones are shipped). Only the
+/// folder matters: it anchors the spec's `scene`; the spec's text is the stored one.
+fn spec_anchors(db: &super::Database) -> Vec<std::path::PathBuf> {
+    let given = std::path::PathBuf::from(db.meta("spec_file"));
+    let beside = given.file_name().map(|name| {
+        db.path
+            .parent()
+            .unwrap_or(std::path::Path::new(""))
+            .join(name)
+    });
+    let abs = std::path::PathBuf::from(db.meta("spec_file_abs"));
+    let mut anchors: Vec<std::path::PathBuf> = Vec::new();
+    for a in [Some(abs), Some(given), beside].into_iter().flatten() {
+        if !a.as_os_str().is_empty() && !anchors.contains(&a) {
+            anchors.push(a);
+        }
+    }
+    anchors
+}
+
+/// `path` made absolute against the current folder (canonical where it exists).
+fn absolute(path: &std::path::Path) -> std::path::PathBuf {
+    std::fs::canonicalize(path)
+        .or_else(|_| std::path::absolute(path))
+        .unwrap_or_else(|_| path.to_path_buf())
 }
 
 /// An entry's [`Scorer`]: its generations are scored in the wave's mixed batches, in its own
