@@ -491,6 +491,57 @@ fn about_zero_makes_a_state_range_absolute() {
     );
 }
 
+/// Every database shipped in scenes/databases/ opens with this build's physics version and flies
+/// its bird's quick path with the controller for two wingbeats, unchanged by it.
+#[test]
+fn bundled_databases_open_and_fly() {
+    let dir = temp("bundled");
+    let mut shipped: Vec<PathBuf> = std::fs::read_dir(repo().join("scenes/databases"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "sqlite"))
+        .collect();
+    shipped.sort();
+    assert!(!shipped.is_empty());
+    for db in &shipped {
+        let before = digest(db);
+        let info = run_ok(&["db", "info", s(db), "--json"]);
+        let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+        let bird = info["bird"].as_str().unwrap();
+        assert_eq!(db.file_stem().unwrap(), bird, "{}", db.display());
+        assert_eq!(
+            info["entries"],
+            info["entries_planned"],
+            "{}: a partial build",
+            db.display()
+        );
+        let quick = repo().join(format!("scenes/flights/{bird}_quick.toml"));
+        let out = dir.join(bird);
+        let o = wingfarm(&[
+            "fly",
+            s(&quick),
+            "--controller",
+            s(db),
+            "--max-wingbeats",
+            "2",
+            "--out",
+            s(&out),
+        ]);
+        assert!(
+            o.status.success(),
+            "{}: {}",
+            db.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let log: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("wingbeats.json")).unwrap()).unwrap();
+        assert_eq!(log["summary"]["wingbeats"], 2, "{}", db.display());
+        assert_eq!(log["summary"]["evaluations"], 0, "{}", db.display());
+        assert_eq!(digest(db), before, "{} changed by fly", db.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A database built from a spec given relative to the folder `db build` ran in is used from any
 /// folder: through the spec's absolute path at build time, and once that is gone (the folder
 /// moved), through a spec of that name beside the database, as the bundled databases are shipped.

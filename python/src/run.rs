@@ -117,7 +117,14 @@ pub fn simulate<'py>(
         aero,
         wind: scene.wind(),
     };
-    let steps = (duration / dt).round() as u64;
+    let steps = (duration / dt).round();
+    if steps > wingfarm::flight::MAX_STEPS as f64 {
+        return Err(PyValueError::new_err(format!(
+            "duration {duration} s / dt {dt} s = {steps:.3e} steps: at most {} in one simulation",
+            wingfarm::flight::MAX_STEPS
+        )));
+    }
+    let steps = steps as u64;
     let mut runner =
         Runner::repeating(&scene.flyer, &opts, params.as_ref()).map_err(runtime_error)?;
     let rows = steps as usize + 1;

@@ -76,5 +76,7 @@ def test_bad_arguments_are_value_errors():
         wingfarm.simulate(EAGLE_BIRD, 0.01)
     with pytest.raises(ValueError, match="integrator"):
         wingfarm.simulate(EAGLE_CRUISE, 0.01, integrator="rk45")
+    with pytest.raises(ValueError, match="at most 10000000"):
+        wingfarm.simulate(EAGLE_CRUISE, 1e30)
     with pytest.raises(wingfarm.SceneError, match="cannot read"):
         wingfarm.Flight.load(REPO / "no_such_flight.toml")

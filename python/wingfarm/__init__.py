@@ -240,7 +240,7 @@ def simulate(
 
     Args:
         scene: a path to a bird file or flight scene, a :class:`Flight` or a :class:`Flyer`.
-        duration: simulated time, s (round(duration / dt) steps).
+        duration: simulated time, s (round(duration / dt) steps, at most 10 000 000).
         dt: time step, s; default the flight scene's (a bird file needs it).
         integrator: ``"euler"``, ``"rk2"`` (reference only) or ``"rk4"``; default the flight scene's, else ``"rk4"``.
         params: PD control toward this wingbeat, repeated: a parameter file path (U.toml) or 27

@@ -15,7 +15,7 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use wingfarm::export::atomic::AtomicFile;
 use wingfarm::export::csv::TrajectoryWriter;
-use wingfarm::flight::{RunOptions, Runner, SimulateError, simulate};
+use wingfarm::flight::{MAX_STEPS, RunOptions, Runner, SimulateError, simulate};
 use wingfarm::model::Model;
 use wingfarm::reference::{Integrator, State, random_state};
 use wingfarm::scene::{SimScene, is_flight, load_params};
@@ -45,9 +45,6 @@ impl IntegratorArg {
         }
     }
 }
-
-/// The most steps one `simulate` run takes (10 000 s at Δt = 1 ms).
-const MAX_STEPS: u64 = 10_000_000;
 
 /// Arguments of `simulate`.
 #[derive(clap::Args, Debug)]
@@ -100,8 +97,6 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             args.scene.display()
         ))
     })?;
-    // One CSV row per step (≈ 1 kB for a bird): a bound keeps a mistyped duration or step from
-    // filling the disk before the run could be stopped.
     let steps = (args.duration / dt).round();
     if steps > MAX_STEPS as f64 {
         return Err(CliError::Input(format!(

@@ -43,7 +43,7 @@ use crate::scene::{Flight, Flyer};
 use crate::wingbeat::{TargetsError, WingbeatParams};
 
 mod simulate;
-pub use simulate::{SimulateError, simulate};
+pub use simulate::{MAX_STEPS, SimulateError, simulate};
 
 /// A generalized velocity above this (rad/s or m/s) counts as diverged.
 pub const RUNAWAY_VELOCITY: f64 = 1e6;

@@ -26,6 +26,11 @@ impl Runner<f64> {
     }
 }
 
+/// The most steps one plain simulation takes (`wingfarm simulate`, Python's `wingfarm.simulate`):
+/// 10 000 s at Δt = 1 ms. Each step is a CSV row or a row of arrays (≈ 1 kB for a bird), so a
+/// mistyped duration or step is refused rather than filling the disk or the memory.
+pub const MAX_STEPS: u64 = 10_000_000;
+
 /// Why a plain simulation stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum SimulateError<E> {
