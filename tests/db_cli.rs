@@ -538,6 +538,14 @@ fn bundled_databases_open_and_fly() {
         assert_eq!(log["summary"]["wingbeats"], 2, "{}", db.display());
         assert_eq!(log["summary"]["evaluations"], 0, "{}", db.display());
         assert_eq!(digest(db), before, "{} changed by fly", db.display());
+        // Shipped in rollback-journal mode: reading it leaves no WAL files in the repository.
+        for ext in ["sqlite-wal", "sqlite-shm"] {
+            assert!(
+                !db.with_extension(ext).exists(),
+                "{} beside it",
+                db.with_extension(ext).display()
+            );
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

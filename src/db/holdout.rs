@@ -24,6 +24,7 @@ pub struct HeldOut {
 /// What the leave-out study found.
 #[derive(Clone, Debug, Serialize)]
 pub struct HoldoutReport {
+    /// Neighbours per interpolation (1 for nearest).
     pub k: usize,
     pub interpolation: Interpolation,
     pub held_out: usize,
@@ -95,7 +96,12 @@ pub fn holdout(
         .collect::<Result<_, _>>()?;
     let ratios: Vec<f64> = entries.iter().map(|h| h.ratio).collect();
     Ok(HoldoutReport {
-        k,
+        // Nearest uses one neighbour whatever k is asked.
+        k: if interpolation == Interpolation::Nearest {
+            1
+        } else {
+            k
+        },
         interpolation,
         held_out: entries.len(),
         tree: keep.len(),
