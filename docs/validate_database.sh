@@ -45,7 +45,7 @@ curve=${bird}_turn
 echo "== controller flights (k = 4, idw)"
 for f in "${flights[@]}"; do
     rm -rf "$out/$f"
-    "$bin" fly "scenes/flights/$f.toml" --controller "$db" --out "$out/$f" 2>/dev/null || true
+    "$bin" fly "scenes/flights/$f.toml" --controller "$db" --out "$out/$f" >/dev/null 2>&1 || true
     summary "$out/$f" "$f"
 done
 
@@ -54,6 +54,6 @@ n=$("$bin" db info "$db" --json | python3 -c 'import json,sys; print(json.load(s
 for m in 16 32 64 128 256 512 1024 2048 4096; do
     [ "$m" -le "$n" ] || continue
     rm -rf "$out/size_$m"
-    "$bin" fly "scenes/flights/$curve.toml" --controller "$db" --db-entries "$m" --out "$out/size_$m" 2>/dev/null || true
+    "$bin" fly "scenes/flights/$curve.toml" --controller "$db" --db-entries "$m" --out "$out/size_$m" >/dev/null 2>&1 || true
     summary "$out/size_$m" "$curve with $m entries"
 done
