@@ -212,3 +212,41 @@ fn entries_outside_the_box_widen_the_bounds_queries_are_clamped_to() {
         "6 m/s of a 6 m/s box beyond it"
     );
 }
+
+/// Every database spec the repository ships (`scenes/databases/*.toml`) or names a build of
+/// (`benches/db_*.toml`) loads, and its flight scene is a file: a spec edited out of step with
+/// the format fails here rather than in a half-hour build.
+#[test]
+fn shipped_database_specs_load() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut loaded = Vec::new();
+    for (dir, prefix) in [("scenes/databases", ""), ("benches", "db_")] {
+        let mut files: Vec<_> = std::fs::read_dir(root.join(dir))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| {
+                p.extension().is_some_and(|x| x == "toml")
+                    && p.file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with(prefix))
+            })
+            .collect();
+        files.sort();
+        for p in files {
+            let spec = wingfarm::db::DbSpec::load(&p).unwrap_or_else(|e| panic!("{e}"));
+            assert!(
+                spec.scene.is_file(),
+                "{}: {}",
+                p.display(),
+                spec.scene.display()
+            );
+            assert!(
+                spec.entries >= 1 && !spec.ranges.is_empty(),
+                "{}",
+                p.display()
+            );
+            loaded.push(p);
+        }
+    }
+    // The three birds' specs and the four documented builds.
+    assert!(loaded.len() >= 7, "{loaded:?}");
+}

@@ -37,6 +37,15 @@ fn refused(args: &[&str], needle: &str) {
     assert!(!err.contains("panicked"), "{err}");
 }
 
+/// `wingfarm fly ARGS --out DIR` (which must succeed) and the flight's `wingbeats.json`.
+fn fly_log(args: &[&str], dir: &Path) -> serde_json::Value {
+    let mut all = vec!["fly"];
+    all.extend_from_slice(args);
+    all.extend(["--out", s(dir)]);
+    run_ok(&all);
+    serde_json::from_slice(&std::fs::read(dir.join("wingbeats.json")).unwrap()).unwrap()
+}
+
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("wingfarm-db-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -250,19 +259,10 @@ fn a_database_builds_resumes_after_kill_and_flies_a_path() {
     }
     // The push (1.5 m/s along +y at the first wingbeat starting after 0.5 s, wingbeat 2) against
     // the same flight without it: the same until then, then moving sideways.
-    let plain = dir.join("plain");
-    run_ok(&[
-        "fly",
-        s(&quick),
-        "--controller",
-        s(&full),
-        "--max-wingbeats",
-        "3",
-        "--out",
-        s(&plain),
-    ]);
-    let plain: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(plain.join("wingbeats.json")).unwrap()).unwrap();
+    let plain = fly_log(
+        &[s(&quick), "--controller", s(&full), "--max-wingbeats", "3"],
+        &dir.join("plain"),
+    );
     let vy = |log: &serde_json::Value, i: usize| {
         log["wingbeats"][i]["verified"]["end_velocity"][1]
             .as_f64()
@@ -277,24 +277,21 @@ fn a_database_builds_resumes_after_kill_and_flies_a_path() {
     assert!(fly.join("flight.csv").is_file());
     // Refined (`--refine`): each wingbeat optimized from the controller's decision, which its
     // record keeps.
-    let refined = dir.join("refined");
-    run_ok(&[
-        "fly",
-        s(&quick),
-        "--controller",
-        s(&full),
-        "--refine",
-        "--backend",
-        "cpu",
-        "--budget",
-        "16",
-        "--max-wingbeats",
-        "2",
-        "--out",
-        s(&refined),
-    ]);
-    let refined: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(refined.join("wingbeats.json")).unwrap()).unwrap();
+    let refined = fly_log(
+        &[
+            s(&quick),
+            "--controller",
+            s(&full),
+            "--refine",
+            "--backend",
+            "cpu",
+            "--budget",
+            "16",
+            "--max-wingbeats",
+            "2",
+        ],
+        &dir.join("refined"),
+    );
     let beats = refined["wingbeats"].as_array().unwrap();
     assert_eq!(beats.len(), 2);
     let mut evaluations = 0;
@@ -319,6 +316,74 @@ fn a_database_builds_resumes_after_kill_and_flies_a_path() {
     assert_eq!(refined["summary"]["evaluations"], evaluations);
     refused(
         &["fly", s(&quick), "--refine", "--out", s(&dir.join("x"))],
+        "--controller",
+    );
+    // Selected (`--select best`): from the same start as the plain flight's second wingbeat,
+    // the interpolated wingbeat (scored as that wingbeat was, bit for bit) and the 4 neighbours'
+    // own are simulated, and the lowest verified E is flown.
+    let selected = fly_log(
+        &[
+            s(&quick),
+            "--controller",
+            s(&full),
+            "--select",
+            "best",
+            "--max-wingbeats",
+            "2",
+        ],
+        &dir.join("selected"),
+    );
+    let energy = |log: &serde_json::Value, i: usize| {
+        log["wingbeats"][i]["verified"]["energy"].as_f64().unwrap()
+    };
+    assert_eq!(selected["summary"]["evaluations"], 0);
+    assert_eq!(
+        energy(&selected, 0),
+        energy(&plain, 0),
+        "the settling wingbeat"
+    );
+    assert!(selected["wingbeats"][0]["controller"]["selection"].is_null());
+    let beat = &selected["wingbeats"][1];
+    let energies: Vec<f64> = beat["controller"]["selection"]["energies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_f64().unwrap())
+        .collect();
+    assert_eq!(energies.len(), 5);
+    assert_eq!(beat["verified_candidates"], 5);
+    assert_eq!(energies[0], energy(&plain, 1), "the interpolated candidate");
+    let (best, lowest) =
+        energies.iter().enumerate().fold(
+            (0, f64::INFINITY),
+            |b, (i, &e)| if e < b.1 { (i, e) } else { b },
+        );
+    assert_eq!(beat["controller"]["selection"]["chosen"], best);
+    assert_eq!(energy(&selected, 1), lowest);
+    assert!(lowest <= energy(&plain, 1));
+    refused(
+        &[
+            "fly",
+            s(&quick),
+            "--controller",
+            s(&full),
+            "--select",
+            "best",
+            "--refine",
+            "--out",
+            s(&dir.join("x")),
+        ],
+        "cannot be used with",
+    );
+    refused(
+        &[
+            "fly",
+            s(&quick),
+            "--select",
+            "best",
+            "--out",
+            s(&dir.join("x")),
+        ],
         "--controller",
     );
     assert_eq!(

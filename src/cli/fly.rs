@@ -50,6 +50,17 @@ pub struct Args {
     /// wingbeat's (a carried proposal is re-centred there).
     #[arg(long, requires = "controller")]
     pub refine: bool,
+    /// With --controller: fly the interpolated wingbeat, or the best (lowest verified E) of it
+    /// and the k neighbours' own wingbeats, each simulated on the f64 reference from the start
+    /// (k + 1 simulations per wingbeat; still no optimizer).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "interpolated",
+        requires = "controller",
+        conflicts_with = "refine"
+    )]
+    pub select: wingfarm::db::controller::Select,
     #[command(flatten)]
     pub interp: super::db::InterpArgs,
     /// A velocity impulse on the trunk, T:VX,VY,VZ (s; m/s, world), applied at the start of the
@@ -237,7 +248,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         None => None,
     };
     let mut controller = db.as_ref().map(|db| {
-        wingfarm::db::DbController::new(db, &flight, args.interp.k, args.interp.interpolation)
+        let mut c =
+            wingfarm::db::DbController::new(db, &flight, args.interp.k, args.interp.interpolation);
+        c.select = args.select;
+        c
     });
     // A controlled flight scores nothing on a backend (no GPU is set up for it) unless it
     // refines the controller's decisions.
@@ -249,8 +263,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     };
     let backend = match (&args.controller, &controller) {
         (Some(path), Some(c)) => {
+            let select = match c.select {
+                wingfarm::db::controller::Select::Interpolated => "",
+                wingfarm::db::controller::Select::Best => ", best of k + 1 simulated",
+            };
             let decides = format!(
-                "controller {} (k = {}, {:?})",
+                "controller {} (k = {}, {:?}{select})",
                 path.display(),
                 c.k,
                 c.interpolation

@@ -3,6 +3,11 @@
 //! their interpolated parameters. No optimizer runs; the flight loop simulates the wingbeat once
 //! on the f64 reference ([`crate::synth::controlled_wingbeat`]).
 //!
+//! With [`Select::Best`] the controller offers the interpolated wingbeat and each neighbour's
+//! own, and the flight flies the one whose f64 simulation from the actual start scores the lowest
+//! E: k + 1 simulations per wingbeat, a choice among the database's wingbeats rather than a
+//! search (nothing new is proposed from the scores).
+//!
 //! The first wingbeat of a flight starts from its initial state with no previous wingbeat to
 //! blend in — not a situation of the database, whose entries all start at a branch time with the
 //! settling wingbeat blended in. It is the database's settling wingbeat (the one optimized for
@@ -17,8 +22,18 @@ use super::index::Interpolation;
 use crate::objective::TrunkState;
 use crate::reference::State;
 use crate::scene::Flight;
-use crate::synth::{BeatStart, Controller, SynthError};
-use crate::wingbeat::WingbeatParams;
+use crate::synth::{BeatStart, Controller, Decision, SynthError};
+
+/// Which of the database's wingbeats a controlled wingbeat flies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Select {
+    /// The interpolated wingbeat, simulated once.
+    Interpolated,
+    /// The lowest verified E of the interpolated wingbeat and the k neighbours' own, each
+    /// simulated from the start.
+    Best,
+}
 
 /// Decides wingbeats from a database.
 pub struct DbController<'a> {
@@ -26,6 +41,7 @@ pub struct DbController<'a> {
     /// Neighbours per query (≥ 1).
     pub k: usize,
     pub interpolation: Interpolation,
+    pub select: Select,
     /// Wingbeats whose query lay outside the database's box.
     pub extrapolated: usize,
     up: Vector3<f64>,
@@ -39,6 +55,7 @@ impl<'a> DbController<'a> {
             db,
             k,
             interpolation,
+            select: Select::Interpolated,
             extrapolated: 0,
             up: up_of(&model.gravity),
             com: crate::reference::Mechanism::<f64>::new(model).bodies[0].com,
@@ -67,7 +84,7 @@ impl Controller for DbController<'_> {
         start: &BeatStart,
         state: &State<f64>,
         s: f64,
-    ) -> Result<(WingbeatParams, serde_json::Value), SynthError> {
+    ) -> Result<Decision, SynthError> {
         let (f, _) = self.features(flight, state, s);
         let features: serde_json::Map<String, serde_json::Value> = (0..N_FEATURES)
             .map(|k| (Feature::ALL[k].name().to_string(), json!(f[k])))
@@ -81,7 +98,10 @@ impl Controller for DbController<'_> {
                 "neighbours": [],
                 "extrapolated": [],
             });
-            return Ok((self.db.settle.params, record));
+            return Ok(Decision {
+                candidates: vec![self.db.settle.params],
+                record,
+            });
         }
         let p = self.db.index.interpolate(&f, self.k, self.interpolation);
         if !p.extrapolated.is_empty() {
@@ -95,6 +115,10 @@ impl Controller for DbController<'_> {
             "neighbours": p.neighbours,
             "extrapolated": p.extrapolated,
         });
-        Ok((p.params, record))
+        let mut candidates = vec![p.params];
+        if self.select == Select::Best {
+            candidates.extend(p.neighbour_params);
+        }
+        Ok(Decision { candidates, record })
     }
 }

@@ -39,7 +39,8 @@ use crate::reference::State;
 use crate::scene::Flight;
 use crate::store::Store;
 use crate::synth::{
-    Accepted, BeatStart, Controller, FlightEnd, FlightObserver, FlightProgress, Synth, SynthError,
+    Accepted, BeatStart, Controller, Decision, FlightEnd, FlightObserver, FlightProgress, Synth,
+    SynthError,
 };
 use crate::wingbeat::WingbeatParams;
 
@@ -119,7 +120,7 @@ impl Controller for Recorder<'_> {
         start: &BeatStart,
         state: &State<f64>,
         s: f64,
-    ) -> Result<(WingbeatParams, serde_json::Value), SynthError> {
+    ) -> Result<Decision, SynthError> {
         if start.prev.is_some() {
             self.seen
                 .push((self.inner.features(flight, state, s).0, start.clone()));

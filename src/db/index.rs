@@ -128,6 +128,9 @@ pub struct Prediction {
     pub interpolation: Interpolation,
     /// Varied features of the query outside the database's box (clamped onto it).
     pub extrapolated: Vec<&'static str>,
+    /// The neighbours' own parameters, in the order of `neighbours`.
+    #[serde(skip)]
+    pub neighbour_params: Vec<WingbeatParams>,
 }
 
 /// The entries of a database in a k-d tree.
@@ -237,6 +240,7 @@ impl Index {
                 .collect(),
             interpolation: used,
             extrapolated: self.norm.outside(f),
+            neighbour_params: near.iter().map(|(item, _)| self.entries[*item].2).collect(),
         }
     }
 

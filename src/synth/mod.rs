@@ -27,8 +27,8 @@ pub use objective::Scorer;
 pub use run::{FlightEnd, FlightObserver, FlightProgress};
 pub use saved::SavedState;
 pub use wingbeat::{
-    Accepted, BeatResult, BeatStart, Controller, Optimization, Push, Synth, SynthError, Timing,
-    Verdict, WingbeatEntry, controlled_wingbeat, optimize_wingbeat,
+    Accepted, BeatResult, BeatStart, Controller, Decision, Optimization, Push, Synth, SynthError,
+    Timing, Verdict, WingbeatEntry, controlled_wingbeat, optimize_wingbeat,
 };
 
 /// The optimizer's seed for wingbeat `index`, attempt `attempt` of a run seeded `run`: SplitMix64

@@ -233,7 +233,8 @@ impl Synth<'_> {
                     // The controller's decision as the optimization's start (a carried
                     // proposal is re-centred there).
                     let state = start.state.state();
-                    let (params, mut record) = c.decide(flight, &start, &state, progress.s)?;
+                    let decision = c.decide(flight, &start, &state, progress.s)?;
+                    let (params, mut record) = (decision.candidates[0], decision.record);
                     if let Some(o) = record.as_object_mut() {
                         o.insert("refined".into(), serde_json::Value::Bool(true));
                     }

@@ -273,22 +273,33 @@ impl<'a> Synth<'a> {
     }
 }
 
+/// A [`Controller`]'s decision for one wingbeat.
+pub struct Decision {
+    /// The wingbeats to simulate from the start, its own choice first. With more than one the
+    /// flight flies the one whose f64 simulation scores the lowest E (a selection, not a search:
+    /// nothing is proposed from the scores).
+    pub candidates: Vec<WingbeatParams>,
+    /// What it recorded of the decision (written to `wingbeats.json`).
+    pub record: serde_json::Value,
+}
+
 /// Decides wingbeats without the optimizer (a wingbeat database's interpolating controller).
 pub trait Controller: Sync {
-    /// The parameters of the wingbeat of `flight` from `start` (its saved state restored as
-    /// `state`), `s` the trunk's arclength on the desired path (m), and a record of the decision
-    /// (written to `wingbeats.json`).
+    /// The wingbeat of `flight` from `start` (its saved state restored as `state`), `s` the
+    /// trunk's arclength on the desired path (m). `candidates` is never empty.
     fn decide(
         &mut self,
         flight: &Flight,
         start: &BeatStart,
         state: &State<f64>,
         s: f64,
-    ) -> Result<(WingbeatParams, serde_json::Value), SynthError>;
+    ) -> Result<Decision, SynthError>;
 }
 
-/// Wingbeat `index` from `start` as `controller` decides it, simulated once by the f64 reference
-/// with the `verify` options (what the flight is made of); no optimizer, no backend.
+/// Wingbeat `index` from `start` as `controller` decides it: each candidate simulated once by the
+/// f64 reference with the `verify` options (in parallel), the lowest verified E flown (what the
+/// flight is made of); no optimizer, no backend. With several candidates the record gains
+/// `selection`: each candidate's verified E (null where it diverged) and the one `chosen`.
 pub fn controlled_wingbeat(
     controller: &mut dyn Controller,
     flight: &Flight,
@@ -298,12 +309,42 @@ pub fn controlled_wingbeat(
     start: &BeatStart,
     s: f64,
 ) -> Result<BeatResult, SynthError> {
+    use rayon::prelude::*;
     let clock = Instant::now();
     let state = start.state.state();
     let feathers = start.state.feather_state();
     let setup = start.setup(flight, opts, &state, feathers.as_ref());
-    let (params, record) = controller.decide(flight, start, &state, s)?;
-    let Some(winner) = super::verify::simulated(&setup, verify, &params)? else {
+    let Decision {
+        candidates,
+        mut record,
+    } = controller.decide(flight, start, &state, s)?;
+    let simulated = candidates
+        .par_iter()
+        .map(|p| super::verify::simulated(&setup, verify, p))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The lowest verified E; the first of equals (the controller's own choice on a tie).
+    let n = simulated.len();
+    let mut energies: Vec<Option<f64>> = Vec::with_capacity(n);
+    let mut best: Option<(usize, Verification)> = None;
+    for (i, v) in simulated.into_iter().enumerate() {
+        energies.push(v.as_ref().map(|v| v.verified.energy));
+        if let Some(v) = v
+            && best
+                .as_ref()
+                .is_none_or(|(_, b)| v.verified.energy < b.verified.energy)
+        {
+            best = Some((i, v));
+        }
+    }
+    if n > 1
+        && let Some(o) = record.as_object_mut()
+    {
+        o.insert(
+            "selection".into(),
+            serde_json::json!({ "energies": energies, "chosen": best.as_ref().map(|b| b.0) }),
+        );
+    }
+    let Some((_, winner)) = best else {
         return Ok(BeatResult::Diverged { evaluations: 0 });
     };
     Ok(BeatResult::Accepted(Box::new(Accepted {
@@ -314,7 +355,7 @@ pub fn controlled_wingbeat(
         generations: 0,
         stopped: None,
         verdict: Verdict::Controlled,
-        verified_candidates: 1,
+        verified_candidates: n,
         start_energy: winner.verified.energy,
         wall_s: clock.elapsed().as_secs_f64(),
         winner,
