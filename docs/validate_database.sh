@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The wingbeat database's validation (docs/validation.md section 9): leave-out, controller flights
-# of the bird's bundled paths and the database-size curve, each printed as one line.
+# of the bird's bundled paths (interpolated, and the best of k + 1 simulated) and the
+# database-size curve, each printed as one line.
 #
 #   bash docs/validate_database.sh [DB] [OUT]     # default: scenes/databases/eagle.sqlite out/dbval
 #
@@ -47,6 +48,15 @@ for f in "${flights[@]}"; do
     rm -rf "$out/$f"
     "$bin" fly "scenes/flights/$f.toml" --controller "$db" --out "$out/$f" >/dev/null 2>&1 || true
     summary "$out/$f" "$f"
+done
+
+echo "== controller flights choosing the best of k + 1 (--select best; k = 4 and 16, idw)"
+for k in 4 16; do
+    for f in "${flights[@]}"; do
+        rm -rf "$out/${f}_best$k"
+        "$bin" fly "scenes/flights/$f.toml" --controller "$db" --select best --k "$k" --out "$out/${f}_best$k" >/dev/null 2>&1 || true
+        summary "$out/${f}_best$k" "$f, best of $((k + 1))"
+    done
 done
 
 echo "== database size ($curve)"

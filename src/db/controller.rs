@@ -99,7 +99,8 @@ impl Controller for DbController<'_> {
                 "extrapolated": [],
             });
             return Ok(Decision {
-                candidates: vec![self.db.settle.params],
+                params: self.db.settle.params,
+                alternatives: Vec::new(),
                 record,
             });
         }
@@ -115,10 +116,14 @@ impl Controller for DbController<'_> {
             "neighbours": p.neighbours,
             "extrapolated": p.extrapolated,
         });
-        let mut candidates = vec![p.params];
-        if self.select == Select::Best {
-            candidates.extend(p.neighbour_params);
-        }
-        Ok(Decision { candidates, record })
+        let alternatives = match self.select {
+            Select::Interpolated => Vec::new(),
+            Select::Best => p.neighbour_params,
+        };
+        Ok(Decision {
+            params: p.params,
+            alternatives,
+            record,
+        })
     }
 }

@@ -234,7 +234,7 @@ impl Synth<'_> {
                     // proposal is re-centred there).
                     let state = start.state.state();
                     let decision = c.decide(flight, &start, &state, progress.s)?;
-                    let (params, mut record) = (decision.candidates[0], decision.record);
+                    let (params, mut record) = (decision.params, decision.record);
                     if let Some(o) = record.as_object_mut() {
                         o.insert("refined".into(), serde_json::Value::Bool(true));
                     }

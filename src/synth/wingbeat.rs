@@ -275,10 +275,12 @@ impl<'a> Synth<'a> {
 
 /// A [`Controller`]'s decision for one wingbeat.
 pub struct Decision {
-    /// The wingbeats to simulate from the start, its own choice first. With more than one the
-    /// flight flies the one whose f64 simulation scores the lowest E (a selection, not a search:
-    /// nothing is proposed from the scores).
-    pub candidates: Vec<WingbeatParams>,
+    /// Its own choice.
+    pub params: WingbeatParams,
+    /// Other wingbeats to simulate from the same start; with any, the flight flies whichever of
+    /// all scores the lowest verified E (a selection, not a search: nothing is proposed from the
+    /// scores).
+    pub alternatives: Vec<WingbeatParams>,
     /// What it recorded of the decision (written to `wingbeats.json`).
     pub record: serde_json::Value,
 }
@@ -286,7 +288,7 @@ pub struct Decision {
 /// Decides wingbeats without the optimizer (a wingbeat database's interpolating controller).
 pub trait Controller: Sync {
     /// The wingbeat of `flight` from `start` (its saved state restored as `state`), `s` the
-    /// trunk's arclength on the desired path (m). `candidates` is never empty.
+    /// trunk's arclength on the desired path (m).
     fn decide(
         &mut self,
         flight: &Flight,
@@ -315,9 +317,11 @@ pub fn controlled_wingbeat(
     let feathers = start.state.feather_state();
     let setup = start.setup(flight, opts, &state, feathers.as_ref());
     let Decision {
-        candidates,
+        params,
+        alternatives,
         mut record,
     } = controller.decide(flight, start, &state, s)?;
+    let candidates: Vec<WingbeatParams> = std::iter::once(params).chain(alternatives).collect();
     let simulated = candidates
         .par_iter()
         .map(|p| super::verify::simulated(&setup, verify, p))
