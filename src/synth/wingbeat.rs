@@ -326,20 +326,18 @@ pub fn controlled_wingbeat(
         .par_iter()
         .map(|p| super::verify::simulated(&setup, verify, p))
         .collect::<Result<Vec<_>, _>>()?;
-    // The lowest verified E; the first of equals (the controller's own choice on a tie).
     let n = simulated.len();
-    let mut energies: Vec<Option<f64>> = Vec::with_capacity(n);
-    let mut best: Option<(usize, Verification)> = None;
-    for (i, v) in simulated.into_iter().enumerate() {
-        energies.push(v.as_ref().map(|v| v.verified.energy));
-        if let Some(v) = v
-            && best
-                .as_ref()
-                .is_none_or(|(_, b)| v.verified.energy < b.verified.energy)
-        {
-            best = Some((i, v));
-        }
-    }
+    let energies: Vec<Option<f64>> = simulated
+        .iter()
+        .map(|v| v.as_ref().map(|v| v.verified.energy))
+        .collect();
+    // The controller's own choice wins a tie.
+    let best = lowest_energy(
+        simulated
+            .into_iter()
+            .enumerate()
+            .filter_map(|(i, v)| v.map(|v| (i, v))),
+    );
     if n > 1
         && let Some(o) = record.as_object_mut()
     {
@@ -435,13 +433,7 @@ pub fn optimize_wingbeat(
         Verdict::GapExceeded
     };
     // Best verified E; ties (identical E) keep the optimizer's order.
-    let Some(best) = pool.into_iter().reduce(|a, b| {
-        if b.verified.energy < a.verified.energy {
-            b
-        } else {
-            a
-        }
-    }) else {
+    let Some(((), best)) = lowest_energy(pool.into_iter().map(|v| ((), v))) else {
         return Ok(BeatResult::Diverged { evaluations });
     };
     Ok(BeatResult::Accepted(Box::new(Accepted {
@@ -459,6 +451,19 @@ pub fn optimize_wingbeat(
         controller: None,
         carry: carried,
     })))
+}
+
+/// The item whose verification scores the lowest verified E; the first of equals.
+fn lowest_energy<T>(
+    items: impl IntoIterator<Item = (T, Verification)>,
+) -> Option<(T, Verification)> {
+    items.into_iter().reduce(|a, b| {
+        if b.1.verified.energy < a.1.verified.energy {
+            b
+        } else {
+            a
+        }
+    })
 }
 
 /// The parts of an accepted wingbeat written to `wingbeats.json` (timing apart, in [`Timing`]).
