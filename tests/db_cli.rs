@@ -446,6 +446,82 @@ fn a_database_builds_resumes_after_kill_and_flies_a_path() {
     );
     let sweep = repo().join("sweeps/eagle_lhs.toml");
     refused(&["db", "info", s(&sweep)], "not a wingfarm-db 1 database");
+
+    // The mirror images: one per entry, its lateral features reversed, its wings swapped and
+    // its tail twist reversed, simulated on the f64 reference in the mirrored situation.
+    let before = digest(&full);
+    let mirrored = dir.join("mirrored.sqlite");
+    let out = run_ok(&["db", "mirror", s(&full), "--out", s(&mirrored), "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["written"], 6, "{report}");
+    assert_eq!(
+        report["kept"],
+        serde_json::json!(["tail_spread"]),
+        "{report}"
+    );
+    assert_eq!(digest(&full), before, "--out leaves the database as it is");
+    let c = rusqlite::Connection::open_with_flags(
+        &mirrored,
+        rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY,
+    )
+    .unwrap();
+    let row =
+        |idx: i64| -> (String, [f64; 6]) {
+            c.query_row(
+            "SELECT status, \"feature.speed\", \"feature.demand.turn\", \"param.dihedral_l_up\", \
+             \"param.dihedral_r_up\", \"param.tail_twist\", energy FROM entries WHERE idx = ?1",
+            [idx],
+            |r| {
+                Ok((
+                    r.get(0)?,
+                    [r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?, r.get(5)?, r.get(6)?],
+                ))
+            },
+        )
+        .unwrap()
+        };
+    for i in 0..6 {
+        let (status, a) = row(i);
+        let (image_status, b) = row(i | 1 << 30);
+        assert_eq!(
+            (status.as_str(), image_status.as_str()),
+            ("verified", "mirrored")
+        );
+        assert_eq!(
+            [b[0], b[1]],
+            [a[0], -a[1]],
+            "entry {i}: speed kept, turn reversed"
+        );
+        assert_eq!(
+            [b[2], b[3], b[4]],
+            [a[3], a[2], 1.0 - a[4]],
+            "entry {i}: the wingbeat"
+        );
+        // Not the same E (the tail fan has no mirror image) but close: 0.986–1.020 × over the
+        // shipped eagle database's 512 entries, 0.994–1.007 × here; a sign or a partner gone
+        // wrong in the state's image makes another wingbeat altogether.
+        let ratio = b[5] / a[5];
+        assert!(
+            (0.97..1.03).contains(&ratio),
+            "entry {i}: E {} against {}",
+            b[5],
+            a[5]
+        );
+    }
+    drop(c);
+    // A second run finds nothing left to mirror; holdout holds an entry and its image out together.
+    let again: serde_json::Value =
+        serde_json::from_slice(&run_ok(&["db", "mirror", s(&mirrored), "--json"]).stdout).unwrap();
+    assert_eq!(again["written"], 0, "{again}");
+    let held: serde_json::Value = serde_json::from_slice(
+        &run_ok(&["db", "holdout", s(&mirrored), "--every", "3", "--json"]).stdout,
+    )
+    .unwrap();
+    assert_eq!(
+        (held["held_out"].as_u64(), held["tree"].as_u64()),
+        (Some(4), Some(8)),
+        "{held}"
+    );
 }
 
 #[test]

@@ -45,6 +45,16 @@ pub enum Action {
     },
     /// Grow a database along flights: fly each with its controller, optimize new entries in the situations its wingbeats start in (those farther than --spacing from every entry), and repeat for --rounds.
     Grow(GrowArgs),
+    /// Add every entry's mirror image through the bird's plane of symmetry (wings swapped, roll, roll and yaw rate and the demanded turn negated), each simulated on the f64 reference in its mirrored situation: twice the entries without optimizing.
+    Mirror {
+        /// The database to mirror (in place, unless --out).
+        db: PathBuf,
+        /// Mirror a copy of DB written here (refused if it exists) and leave DB as it is.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
     /// The interpolated wingbeat of one situation (STATE.toml: feature = value) and the neighbours used.
     Query {
         db: PathBuf,
@@ -179,6 +189,7 @@ pub fn run(action: &Action) -> Result<(), CliError> {
         Action::Build(a) => build(a),
         Action::Info { db, json } => info(db, *json),
         Action::Grow(a) => grow(a),
+        Action::Mirror { db, out, json } => mirror(db, out.as_deref(), *json),
         Action::Query {
             db,
             state,
@@ -465,6 +476,45 @@ fn grow(args: &GrowArgs) -> Result<(), CliError> {
     emit(&format!("{total} entries added to {}\n", path.display()))
 }
 
+fn mirror(db: &Path, out: Option<&Path>, json: bool) -> Result<(), CliError> {
+    // Everything is checked before anything is written.
+    Database::open(db).map_err(db_error)?;
+    let path = match out {
+        Some(out) => {
+            let src = Store::open(db, FORMAT, false).map_err(|e| db_error(e.into()))?;
+            src.copy_to(out).map_err(|e| db_error(e.into()))?;
+            out.to_path_buf()
+        }
+        None => db.to_path_buf(),
+    };
+    eprintln!("mirroring {} (f64 reference, both sides)", path.display());
+    let r = wingfarm::db::mirror::mirror(&path).map_err(db_error)?;
+    if json {
+        return emit(&(serde_json::to_string_pretty(&r).expect("serializable") + "\n"));
+    }
+    let kept = if r.kept.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; not reflected (no mirror image within their limits): {}",
+            r.kept.join(", ")
+        )
+    };
+    emit(&format!(
+        "{} mirrored entries added to {} ({} diverged) in {:.1} s{}{kept}\n",
+        r.written,
+        path.display(),
+        r.diverged,
+        r.wall_s,
+        match (r.ratio_median, r.ratio_p10, r.ratio_p90) {
+            (Some(m), Some(lo), Some(hi)) => format!(
+                "; their E over their entries': median {m:.3}, 10th / 90th percentile {lo:.3} / {hi:.3}"
+            ),
+            _ => String::new(),
+        }
+    ))
+}
+
 /// Median of the finite values (NaN if none).
 fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
@@ -487,10 +537,11 @@ fn info(path: &Path, json: bool) -> Result<(), CliError> {
     let grown = db
         .rows
         .iter()
-        .filter(|r| r.idx >= wingfarm::db::grow::FIRST)
+        .filter(|r| r.idx >= wingfarm::db::grow::FIRST && !wingfarm::db::mirror::is_mirrored(r.idx))
         .count();
     let rounds =
         serde_json::from_str::<Vec<serde_json::Value>>(db.meta("grown")).map_or(0, |r| r.len());
+    let mirrored = count("mirrored");
     let features: Vec<serde_json::Value> = db
         .index
         .normalizer()
@@ -510,6 +561,7 @@ fn info(path: &Path, json: bool) -> Result<(), CliError> {
         "entries": db.rows.len(),
         "grown": grown,
         "grow_rounds": rounds,
+        "mirrored": mirrored,
         "entries_planned": db.meta("entries").parse::<usize>().ok(),
         "verified": count("verified"),
         "gap_exceeded": count("gap_exceeded"),
@@ -567,6 +619,9 @@ fn info(path: &Path, json: bool) -> Result<(), CliError> {
     }
     if grown > 0 {
         s += &format!("grown: {grown} entries in {rounds} rounds (`db grow`)\n");
+    }
+    if mirrored > 0 {
+        s += &format!("mirrored: {mirrored} entries, the mirror images of others (`db mirror`)\n");
     }
     s += "features (fixed):\n";
     for f in Feature::ALL {

@@ -219,6 +219,7 @@ pub fn grow_round(
     let first = db
         .rows
         .iter()
+        .filter(|r| !super::mirror::is_mirrored(r.idx))
         .map(|r| r.idx + 1)
         .max()
         .unwrap_or(0)

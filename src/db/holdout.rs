@@ -1,12 +1,14 @@
 //! Leave-out validation of a database: every `every`-th entry is held out of the tree, its
 //! wingbeat interpolated from the others and simulated on the f64 reference in the entry's own
-//! situation; the verified E against the entry's own (optimized and verified) E.
+//! situation; the verified E against the entry's own (optimized and verified) E. An entry and
+//! its mirror image ([`super::mirror`]) are held out together.
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::build::Builder;
 use super::index::{Index, Interpolation, Normalizer};
+use super::mirror::MIRRORED;
 use super::{Database, DbError};
 use crate::synth::verify::resimulate;
 
@@ -54,7 +56,7 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
     }
 }
 
-/// Holds out entries with idx ≡ 0 (mod `every`) and interpolates them from the rest (see the
+/// Holds out entries with idx ≡ 0 (mod `every`) (a mirrored entry by its entry's idx) and interpolates them from the rest (see the
 /// module docs). The database's spec and scene files must be where it was built.
 pub fn holdout(
     db: &Database,
@@ -65,7 +67,8 @@ pub fn holdout(
     let builder = Builder::of_database(db)?;
     let every = every.max(2);
     let with_wingbeat = db.rows.iter().filter(|r| r.params.is_some());
-    let (out, keep): (Vec<_>, Vec<_>) = with_wingbeat.partition(|r| r.idx % every == 0);
+    let (out, keep): (Vec<_>, Vec<_>) =
+        with_wingbeat.partition(|r| (r.idx & !MIRRORED).is_multiple_of(every));
     if keep.is_empty() || out.is_empty() {
         return Err(DbError::Input(format!(
             "{}: too few entries to hold every {every}th out",

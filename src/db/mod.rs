@@ -11,6 +11,7 @@
 //! - [`controller`]: the [`crate::synth::Controller`] of `fly --controller`.
 //! - [`holdout`]: leave-out validation.
 //! - [`grow`]: new entries in the situations the controller's flights pass through.
+//! - [`mirror`]: the entries' mirror images through the bird's plane of symmetry.
 
 pub mod build;
 pub mod controller;
@@ -18,6 +19,7 @@ pub mod features;
 pub mod grow;
 pub mod holdout;
 pub mod index;
+pub mod mirror;
 pub mod spec;
 pub mod table;
 

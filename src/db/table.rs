@@ -121,15 +121,10 @@ pub fn layout() -> Table {
 }
 
 impl EntryRow {
-    /// The row of entry `idx` with `features`, started from `warm_start`, as `result` ended.
-    pub fn of(
-        idx: usize,
-        features: &Features,
-        warm_start: &str,
-        result: &BeatResult,
-        wall_s: f64,
-    ) -> Self {
-        let mut row = EntryRow {
+    /// A diverged entry `idx` with `features` and nothing else: no wingbeat, every figure NaN,
+    /// no evaluations.
+    pub fn diverged(idx: usize, features: &Features, warm_start: &str, wall_s: f64) -> Self {
+        EntryRow {
             idx,
             features: *features,
             status: "diverged".into(),
@@ -146,7 +141,18 @@ impl EntryRow {
             warm_start: warm_start.to_string(),
             wall_s,
             start: None,
-        };
+        }
+    }
+
+    /// The row of entry `idx` with `features`, started from `warm_start`, as `result` ended.
+    pub fn of(
+        idx: usize,
+        features: &Features,
+        warm_start: &str,
+        result: &BeatResult,
+        wall_s: f64,
+    ) -> Self {
+        let mut row = Self::diverged(idx, features, warm_start, wall_s);
         match result {
             BeatResult::Accepted(a) => {
                 let w: &Verification = &a.winner;

@@ -42,6 +42,7 @@ use crate::reference::{
 use crate::scene::{Flight, Flyer};
 use crate::wingbeat::{TargetsError, WingbeatParams};
 
+pub mod mirror;
 mod simulate;
 pub use simulate::{MAX_STEPS, SimulateError, simulate};
 
