@@ -191,7 +191,7 @@ fn the_tail_fan_breaks_the_mirror() {
         d[0], d[1], d[2]
     );
     assert!(d[2] > 1e-4 && de > 1e-4, "{d:?}, E {de:e}");
-    // A mirror is refused where the model has none.
+    // The tail spread is the one joint whose target (limits [0°, 60°]) has no image.
     let m = mirror_of(&f);
     assert_eq!(m.kept, vec!["tail_spread".to_string()]);
 }

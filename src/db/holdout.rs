@@ -56,8 +56,9 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
     }
 }
 
-/// Holds out entries with idx ≡ 0 (mod `every`) (a mirrored entry by its entry's idx) and interpolates them from the rest (see the
-/// module docs). The database's spec and scene files must be where it was built.
+/// Holds out entries with idx ≡ 0 (mod `every`) — a mirrored entry by its entry's idx — and
+/// interpolates them from the rest (see the module docs). The database's spec and scene files
+/// must be where it was built.
 pub fn holdout(
     db: &Database,
     every: usize,

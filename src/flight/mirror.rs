@@ -21,13 +21,16 @@
 //!
 //! A wingbeat's parameters mirror by swapping the wings' ten values and mapping the tail twist
 //! n → 1 − n (its target q̂ = lo + (hi − lo)·n negated, for symmetric limits lo = −hi). A
-//! negated joint whose limits are not symmetric has no mirror-image target: the Wu & Popović
-//! tail spread, limits [0°, 60°], which yaws the rigid fan link. Such a joint is **kept** — its
-//! coordinate, rate and parameter unchanged — and listed in [`Mirror::kept`]; the image is then
-//! exact only while that joint is at 0.
+//! negated joint whose limits are not symmetric has no mirror-image *target*: the Wu & Popović
+//! tail spread, limits [0°, 60°], whose joint yaws the rigid fan link. Its coordinate and rate
+//! are reflected like any other's (the dynamics do not enforce limits), its parameter is kept
+//! unchanged, and it is listed in [`Mirror::kept`]. The tail's feathers fan with that joint's
+//! angle, σ = q / 60°, so the image of a yawed fan link (−q) folds the fan where the original
+//! spreads it: the Wu & Popović birds have no exact mirror image once the tail-spread joint
+//! moves, and it moves in every asymmetric wingbeat (`tests/mirror.rs` measures both).
 //!
-//! The path and the wind mirror by S. Everything here is exact up to rounding for a model that is
-//! symmetric (checked against the f64 reference in `tests/mirror.rs`).
+//! The path and the wind mirror by S. Everything else here is exact up to rounding (checked
+//! against the f64 reference in `tests/mirror.rs` with the tail fan's coupling removed).
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -50,7 +53,8 @@ pub struct Mirror {
     flip_tail_twist: bool,
     /// The tail spread likewise.
     flip_tail_spread: bool,
-    /// Joints kept as they are (no mirror image within their limits).
+    /// Joints whose wingbeat parameter is kept as it is (its target has no mirror image within
+    /// the joint's limits); their coordinates are reflected.
     pub kept: Vec<String>,
 }
 
