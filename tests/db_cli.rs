@@ -522,6 +522,15 @@ fn a_database_builds_resumes_after_kill_and_flies_a_path() {
         (Some(4), Some(8)),
         "{held}"
     );
+    // A scene with a side wind has no mirror image: refused, the database as it was.
+    let scene = dir.join("cruise.toml");
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let windy = text.replace("uniform = [0.0, 0.0, 0.0]", "uniform = [0.0, 1.0, 0.0]");
+    assert_ne!(windy, text);
+    std::fs::write(&scene, windy).unwrap();
+    let before = digest(&mirrored);
+    refused(&["db", "mirror", s(&mirrored)], "side component");
+    assert_eq!(digest(&mirrored), before);
 }
 
 #[test]
