@@ -394,14 +394,7 @@ fn grow(args: &GrowArgs) -> Result<(), CliError> {
         .collect::<Result<Vec<_>, CliError>>()?;
     wingfarm::db::Builder::of_database(&db).map_err(db_error)?;
     drop(db);
-    let path = match &args.out {
-        Some(out) => {
-            let src = Store::open(&args.db, FORMAT, false).map_err(|e| db_error(e.into()))?;
-            src.copy_to(out).map_err(|e| db_error(e.into()))?;
-            out.clone()
-        }
-        None => args.db.clone(),
-    };
+    let path = working_copy(&args.db, args.out.as_deref())?;
     let mut ev = super::synth_args::evaluator_for(args.backend, args.adapter.as_deref())?;
     let options = wingfarm::db::grow::GrowOptions {
         per_flight: args.per_flight,
@@ -476,17 +469,21 @@ fn grow(args: &GrowArgs) -> Result<(), CliError> {
     emit(&format!("{total} entries added to {}\n", path.display()))
 }
 
+/// The database a command that adds entries writes to: `db` itself, or its copy at `out`
+/// (refused if it exists), `db` then left as it is.
+fn working_copy(db: &Path, out: Option<&Path>) -> Result<PathBuf, CliError> {
+    let Some(out) = out else {
+        return Ok(db.to_path_buf());
+    };
+    let src = Store::open(db, FORMAT, false).map_err(|e| db_error(e.into()))?;
+    src.copy_to(out).map_err(|e| db_error(e.into()))?;
+    Ok(out.to_path_buf())
+}
+
 fn mirror(db: &Path, out: Option<&Path>, json: bool) -> Result<(), CliError> {
     // Everything is checked before anything is written.
     Database::open(db).map_err(db_error)?;
-    let path = match out {
-        Some(out) => {
-            let src = Store::open(db, FORMAT, false).map_err(|e| db_error(e.into()))?;
-            src.copy_to(out).map_err(|e| db_error(e.into()))?;
-            out.to_path_buf()
-        }
-        None => db.to_path_buf(),
-    };
+    let path = working_copy(db, out)?;
     eprintln!("mirroring {} (f64 reference, both sides)", path.display());
     let r = wingfarm::db::mirror::mirror(&path).map_err(db_error)?;
     if json {
@@ -496,7 +493,7 @@ fn mirror(db: &Path, out: Option<&Path>, json: bool) -> Result<(), CliError> {
         String::new()
     } else {
         format!(
-            "; not reflected (no mirror image within their limits): {}",
+            "; parameters kept as they are (no mirror-image target within the joint's limits): {}",
             r.kept.join(", ")
         )
     };

@@ -61,7 +61,8 @@ pub struct MirrorReport {
     /// Entries mirrored (of them diverged on the f64 reference).
     pub written: usize,
     pub diverged: usize,
-    /// Joints whose state and target were not reflected (no mirror image within their limits).
+    /// Joints whose wingbeat parameter was kept as it is (its target has no mirror image within
+    /// the joint's limits; their coordinates are reflected), [`Mirror::kept`].
     pub kept: Vec<String>,
     /// Median and 10th / 90th percentile of the mirrored entries' E over their entries' E
     /// (`None` when no image has a wingbeat).

@@ -291,11 +291,6 @@ impl Mirror {
         }
         m
     }
-
-    /// S p for a world point or velocity.
-    pub fn vector(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        reflect(p)
-    }
 }
 
 #[cfg(test)]
